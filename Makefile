@@ -1,0 +1,43 @@
+# armgen: robot file -> SymPy derivation -> generated CasADi / C / Python -> simulation, firmware.
+#   make        the main job: set up, regenerate (if sources changed), build, simulate, report
+#   make test   the whole test suite
+# Area rules live in mk/*.mk; this file holds the environment and the top-level targets.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := all
+ROBOT ?= robots/planar3.yaml
+VENV := .venv
+PY := $(VENV)/bin/python
+VENV_STAMP := $(VENV)/.installed-$(shell sha1sum requirements.lock | cut -c1-12)
+APT_PACKAGES := $(shell grep -v '^\#' .ci/apt-packages.txt)
+
+.PHONY: all test deps venv clean
+
+# System packages (compilers, Eigen, the ARM toolchain, QEMU). Installed with
+# apt-get when missing and running as root; otherwise the command is printed.
+deps:
+	@missing=$$(for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing system packages: $$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
+	  else echo "missing system packages; run: sudo apt-get install --no-install-recommends $$missing"; exit 1; fi; \
+	fi
+
+$(VENV_STAMP): requirements.lock
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q --disable-pip-version-check -r requirements.lock
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+venv: $(VENV_STAMP)
+
+-include mk/*.mk
+
+all: deps venv $(ALL_TARGETS)
+
+test: deps venv $(TEST_PREREQS)
+	$(PY) -m pytest -q $(PYTEST_ARGS)
+
+clean:
+	rm -rf build report

@@ -1,0 +1,41 @@
+"""Control laws of the report, as expressions over state, targets and gains.
+
+Gains are full symbolic matrices (inputs, not constants): the square-root
+damping design gives a full K_d, and users tune off-diagonal terms.
+Each law that the report writes without gravity compensation but simulates
+with it (2.3.4, 2.5.7) adds g(q) explicitly, so the function does what its
+task needs; see docs/errata.md.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+
+def gravity_compensation(g: sp.Matrix) -> sp.Matrix:
+    """tau = g(q) (Task 4)."""
+    return g
+
+
+def joint_pd(q, dq, q_d, k_p, k_d, g) -> sp.Matrix:
+    """tau = -K_p (q - q_d) - K_d dq + g(q) (Problem 2.2.1)."""
+    return -k_p * (q - q_d) - k_d * dq + g
+
+
+def cartesian_force(x, dx, x_d, k_t, d_t) -> sp.Matrix:
+    """F = F_K + F_D = -K_t (x - x_d) - D_t dx (Problems 2.3.2, 2.3.3, regulation)."""
+    return -k_t * (x - x_d) - d_t * dx
+
+
+def cartesian_impedance(jt, x, dx, x_d, k_t, d_t, g) -> sp.Matrix:
+    """tau = J^T (-K_t (x - x_d) - D_t dx) + g(q) (Problem 2.3.4 with gravity compensation)."""
+    return jt.T * cartesian_force(x, dx, x_d, k_t, d_t) + g
+
+
+def nullspace_damping(projector, d_null, dq) -> sp.Matrix:
+    """tau_0 = -N D dq (Problem 2.5.3)."""
+    return -projector * d_null * dq
+
+
+def complete_control(tau_impedance, projector, d_null, dq, tau_avoid) -> sp.Matrix:
+    """tau = tau_i + N (-D dq) + N tau_avoid (Problem 2.5.7, sign corrected: erratum 8)."""
+    return tau_impedance + nullspace_damping(projector, d_null, dq) + projector * tau_avoid
