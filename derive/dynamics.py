@@ -9,18 +9,25 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .kinematics import absolute_angles, com_position, time_derivative
+from .kinematics import absolute_angles, com_position
 from .simplify import planar_trigsimp, planar_trigsimp_matrix, symbolic_solve
 from .symbols import RobotSymbols
 
 
 def kinetic_energy(q: sp.Matrix, dq: sp.Matrix, p: RobotSymbols) -> sp.Expr:
+    """T = sum_i 1/2 m_i v_ci^T v_ci + 1/2 I_i theta_i'^2 with v_ci = J_ci dq.
+
+    The Gram matrix J_ci^T J_ci of each link is simplified entry by entry
+    (small expressions) before the quadratic form is built: the same T, but
+    simplifying the assembled T of a 5-link arm takes seconds.
+    """
     theta_dot = absolute_angles(dq)
     t = sp.Integer(0)
     for i in range(p.n):
-        v = time_derivative(com_position(q, p, i), q, dq)
-        t += sp.Rational(1, 2) * p.mass[i] * (v.T * v)[0] + sp.Rational(1, 2) * p.inertia[i] * theta_dot[i] ** 2
-    return planar_trigsimp(t)
+        j_com = com_position(q, p, i).jacobian(q)
+        gram = planar_trigsimp_matrix(j_com.T * j_com)
+        t += sp.Rational(1, 2) * p.mass[i] * (dq.T * gram * dq)[0] + sp.Rational(1, 2) * p.inertia[i] * theta_dot[i] ** 2
+    return sp.expand(t)
 
 
 def potential_energy(q: sp.Matrix, p: RobotSymbols) -> sp.Expr:

@@ -7,6 +7,7 @@ line ``FILE: FIELD: PROBLEM`` through :class:`RobotFileError`.
 """
 from __future__ import annotations
 
+import keyword
 import math
 import re
 from dataclasses import dataclass
@@ -21,10 +22,41 @@ TOP_KEYS = ("name", "gravity", "links")
 C_KEYWORDS = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if "
     "inline int long register restrict return short signed sizeof static struct switch typedef "
-    "union unsigned void volatile while _Bool _Complex _Imaginary".split()
+    "union unsigned void volatile while _Bool _Complex _Imaginary "
+    "_Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local".split()
 )
 _C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _NUMBER_STRING = re.compile(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?(\s*/\s*\d+(\.\d*)?([eE][-+]?\d+)?)?\s*\Z")
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key, mark):
+        self.key, self.mark = key, mark
+
+
+def _construct_unique_mapping(loader, node, deep=False):
+    """A mapping constructor that rejects a key given twice: plain YAML keeps
+    the last value silently, which would hide an edit to the wrong line."""
+    seen = set()
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            duplicate = key in seen
+        except TypeError:           # unhashable key: SafeLoader reports it below
+            continue
+        if duplicate:
+            raise _DuplicateKey(key, key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    pass
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
 
 
 class RobotFileError(ValueError):
@@ -98,6 +130,8 @@ def parse_robot(data, path="<memory>") -> Robot:
         raise RobotFileError(path, "name", f"must be a valid C identifier, got {name!r}")
     if name in C_KEYWORDS:
         raise RobotFileError(path, "name", f"{name!r} is a C keyword")
+    if keyword.iskeyword(name):
+        raise RobotFileError(path, "name", f"{name!r} is a Python keyword (the name is also the generated module's)")
 
     gravity = _exact(path, "gravity", data["gravity"])
     if gravity < 0:
@@ -136,8 +170,12 @@ def load_robot(path) -> Robot:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise RobotFileError(path, "<file>", f"cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise RobotFileError(path, "<file>", f"not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except _DuplicateKey as exc:
+        raise RobotFileError(path, str(exc.key), f"duplicate key at line {exc.mark.line + 1}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -1,0 +1,1 @@
+"""Code generation: spec -> joint CSE -> printers -> jinja2 templates -> generated/."""

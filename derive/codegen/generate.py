@@ -1,0 +1,48 @@
+"""The whole emission stage: robot -> model -> spec -> CSE -> printers -> files."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..model import derive_model
+from ..robot import Robot
+from . import render
+from .cse import Lowered, lower
+from .spec import ModuleSpec, build_spec
+from .targets import c as c_target
+from .targets import casadi as casadi_target
+from .targets import python as python_target
+
+
+def lower_all(module: ModuleSpec) -> dict[str, tuple[Lowered, Lowered]]:
+    """Every function CSE'd twice: with symbolic parameters and folded."""
+    return {fn.name: (lower(fn, module), lower(fn, module, fold=True)) for fn in module.functions}
+
+
+def generate(robot: Robot, out: Path, log=None) -> ModuleSpec:
+    """Write every target for ``robot`` into ``out`` (atomically)."""
+    def stage(name, t0):
+        if log:
+            log(name, time.perf_counter() - t0)
+
+    t0 = time.perf_counter()
+    model = derive_model(robot.dof, log=log)
+    t0 = time.perf_counter()
+    module = build_spec(model, robot)
+    stage("spec", t0)
+    t0 = time.perf_counter()
+    lowered = lower_all(module)
+    stage("cse", t0)
+    t0 = time.perf_counter()
+    env = render.environment()
+    with render.AtomicOutput(out) as staged:
+        for target in (c_target, python_target, casadi_target):
+            ctx = target.context(module, lowered)
+            for template, name in target.TEMPLATES:
+                staged.write_text(name.format(robot=module.robot), render.render(env, template, ctx))
+        stage("render", t0)
+        t0 = time.perf_counter()
+        casadi_dir = staged.path("casadi")
+        casadi_target.save_functions(casadi_dir / f"{module.robot}_casadi.py", casadi_dir)
+        stage("casadi save", t0)
+    return module

@@ -1,0 +1,1 @@
+"""One printer per target: C99, numpy, CasADi."""

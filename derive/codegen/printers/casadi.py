@@ -1,0 +1,67 @@
+"""CasADi printer: Python source building SX expressions."""
+from __future__ import annotations
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from .literals import real_literal
+
+
+class CasadiPrinter(PythonCodePrinter):
+    """sin/cos/sqrt/fabs from casadi, Piecewise as casadi.if_else."""
+
+    def __init__(self):
+        super().__init__({"fully_qualified_modules": True, "strict": True})
+
+    def _literal(self, value) -> str:
+        text = real_literal(value)
+        return f"({text})" if text.startswith("-") else text
+
+    def _print_Integer(self, expr):
+        return self._literal(expr)
+
+    def _print_Rational(self, expr):
+        return self._literal(expr)
+
+    def _print_Float(self, expr):
+        return self._literal(expr)
+
+    def _function(self, name, expr):
+        return f"casadi.{name}({self._print(expr.args[0])})"
+
+    def _print_sin(self, expr):
+        return self._function("sin", expr)
+
+    def _print_cos(self, expr):
+        return self._function("cos", expr)
+
+    def _print_Abs(self, expr):
+        return self._function("fabs", expr)
+
+    def _print_Pow(self, expr, rational=False):
+        base = self.parenthesize(expr.base, 60)
+        if expr.exp == sp.S.Half:
+            return f"casadi.sqrt({self._print(expr.base)})"
+        if expr.exp == -sp.S.Half:
+            return f"1.0/casadi.sqrt({self._print(expr.base)})"
+        if expr.exp.is_Integer:
+            exp = int(expr.exp)
+            return f"{base}**{exp}" if exp > 0 else f"1.0/{base}**{-exp}" if exp < -1 else f"1.0/{base}"
+        return f"{base}**({self._print(expr.exp)})"
+
+    def _print_Relational(self, expr):
+        lhs = self.parenthesize(expr.lhs, 60)
+        rhs = self.parenthesize(expr.rhs, 60)
+        return f"({lhs} {expr.rel_op} {rhs})"
+
+    def _print_Piecewise(self, expr):
+        if expr.args[-1].cond != sp.true:
+            raise ValueError("Piecewise without a default branch")
+        *pieces, (default, _) = expr.args
+        text = self._print(default)
+        for value, cond in reversed(pieces):
+            text = f"casadi.if_else({self._print(cond)}, {self._print(value)}, {text})"
+        return text
+
+    def _print_zero_unless_nan(self, expr):
+        return f"0.0*({self._print(expr.args[0])})"

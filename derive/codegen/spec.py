@@ -1,0 +1,274 @@
+"""The functions to emit: name, ordered inputs and outputs with shapes, docs.
+
+Built from a derived Model; every target (C, numpy, CasADi) prints the same
+list, so names, argument order and shapes agree everywhere. Argument order:
+state (q, dq, tau, ...), then targets and gains, then (in the targets) the
+robot parameters, then outputs. Entries are row-major.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from ..model import Model
+from ..robot import Robot
+from .structure import FORCE, INERTIA
+
+
+@dataclass(frozen=True)
+class Arg:
+    """One input or output array (or scalar) of an emitted function."""
+    name: str
+    shape: tuple[int, ...]          # () scalar, (n,) vector, (rows, cols) matrix
+    doc: str                        # what it holds, with units
+    labels: tuple[str, ...]         # meaning of each row-major entry
+    values: tuple[sp.Expr, ...]     # inputs: the symbols; outputs: the expressions
+    in_state: bool = False          # held in the caller-owned observer state
+    structure: str | None = None    # outputs: chain rewrite before CSE (structure.FORCE / INERTIA)
+
+    @property
+    def size(self) -> int:
+        out = 1
+        for d in self.shape:
+            out *= d
+        return out
+
+    @property
+    def is_scalar(self) -> bool:
+        return self.shape == ()
+
+
+@dataclass(frozen=True)
+class Regulariser:
+    """A scalar input that keeps a division finite; Python defaults it."""
+    arg: str
+    default: float
+    how: str                        # one line: what it regularises and why it is finite
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    name: str
+    doc: str
+    inputs: tuple[Arg, ...]
+    outputs: tuple[Arg, ...]
+    regularisers: tuple[Regulariser, ...] = ()
+    uses_state: bool = False        # takes / updates the observer state struct
+
+    def input(self, name: str) -> Arg:
+        return next(a for a in self.inputs if a.name == name)
+
+
+@dataclass(frozen=True)
+class ParamField:
+    """One robot parameter: its symbol, struct field and index, exact value."""
+    symbol: sp.Symbol
+    group: str                      # length, mass, com, inertia, gravity
+    index: int | None               # link index, None for gravity
+    value: sp.Rational
+
+
+@dataclass(frozen=True)
+class ModuleSpec:
+    """Everything one robot's generated code contains."""
+    robot: str                      # C identifier from the robot file
+    source: str                     # robot file path as given
+    n: int
+    params: tuple[ParamField, ...]
+    functions: tuple[FunctionSpec, ...]
+    dq: tuple[sp.Symbol, ...]       # joint-rate symbols (for the chain rewrite)
+    param_groups: tuple[tuple[str, str], ...] = field(default=(
+        ("length", "link lengths l_i (m)"),
+        ("mass", "link masses m_i (kg)"),
+        ("com", "joint-to-centre-of-mass distances r_i (m)"),
+        ("inertia", "link inertias about the centre of mass I_i (kg m^2)"),
+    ))
+
+    @property
+    def param_values(self) -> dict[sp.Symbol, sp.Rational]:
+        return {f.symbol: f.value for f in self.params}
+
+
+# ---------------------------------------------------------------- helpers
+
+def _flat(m) -> tuple[sp.Expr, ...]:
+    if isinstance(m, sp.MatrixBase):
+        return tuple(m[i, j] for i in range(m.rows) for j in range(m.cols))
+    return (m,)
+
+
+def _vector_labels(prefix: str, n: int) -> tuple[str, ...]:
+    return tuple(f"{prefix}{i + 1}" for i in range(n))
+
+
+def _matrix_labels(prefix: str, rows: int, cols: int) -> tuple[str, ...]:
+    return tuple(f"{prefix}({i + 1},{j + 1})" for i in range(rows) for j in range(cols))
+
+
+def _vec(name, doc, values, labels=None, structure=None) -> Arg:
+    values = _flat(values)
+    return Arg(name, (len(values),), doc, labels or _vector_labels(name, len(values)), values, structure=structure)
+
+
+def _mat(name, doc, m: sp.Matrix, labels=None, structure=None) -> Arg:
+    return Arg(name, (m.rows, m.cols), doc, labels or _matrix_labels(name, m.rows, m.cols), _flat(m),
+               structure=structure)
+
+
+def _scalar(name, doc, value) -> Arg:
+    return Arg(name, (), doc, (name,), (value,))
+
+
+# ------------------------------------------------------------- the spec
+
+LAM_DEFAULT = 1e-3      # m: damping of the 2x2 Gram matrices; error ~ (lam / sigma_min)^2 away from singularities
+EPS_GRADIENT_DEFAULT = 1e-6   # m^2: smoothing of sqrt(m^2 + eps^2)
+EPS_AVOIDANCE_DEFAULT = 1e-6  # m^4: added to m^2, the report's 1e-6 (Task 17)
+
+
+def build_spec(model: Model, robot: Robot) -> ModuleSpec:
+    """The function list for one robot (report-only functions for 3 links)."""
+    n = model.n
+    if robot.dof != n:
+        raise ValueError(f"robot {robot.name} has {robot.dof} links, model has {n}")
+    e, s, k = model.expr, model.state, model.gains
+
+    q = _vec("q", "joint angles (rad)", s.q)
+    dq = _vec("dq", "joint velocities (rad/s)", s.dq)
+    tau_in = _vec("tau", "applied joint torques (N m)", s.tau)
+    q_d = _vec("q_d", "joint target (rad)", k.q_d)
+    k_p = _mat("K_p", "joint stiffness (N m/rad)", k.k_p)
+    k_d = _mat("K_d", "joint damping (N m s/rad)", k.k_d)
+    x_d = _vec("x_d", "TCP position target [x, y] (m)", k.x_d, ("x_d", "y_d"))
+    k_t = _mat("K", "Cartesian stiffness (N/m), rows/cols x, y", k.k_t)
+    d_t = _mat("D", "Cartesian damping (N s/m), rows/cols x, y", k.d_t)
+    d_null = _mat("D_null", "nullspace joint damping (N m s/rad)", k.d_null)
+    k_s = _scalar("k_s", "singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))", k.k_s)
+    m_thr = _scalar("m_threshold", "manipulability below which avoidance acts (m^2)", k.m_threshold)
+    eps_grad = _scalar("eps", "smoothing of sqrt(m^2 + eps^2) (m^2)", k.eps)
+    eps_avoid = _scalar("eps", "regulariser added to m^2 (m^4)", k.eps)
+    lam = _scalar("lam", "damping of the 2x2 Gram matrix inverse (m)", k.lam)
+    k_i = _mat("K_I", "observer gain (1/s)", k.k_i)
+    dt = _scalar("dt", "observer step (s)", k.dt)
+    sigma_in = Arg("sigma", (n,), "observer integral state p(0) + int(...) (N m s)",
+                   _vector_labels("sigma", n), _flat(model.sigma), in_state=True)
+    tau_hat_in = Arg("tau_hat", (n,), "external torque estimate (N m)",
+                     _vector_labels("tau_hat", n), _flat(model.tau_hat), in_state=True)
+
+    joints = [f"q{i + 1}" for i in range(n)]
+    pose_labels = ("x (m)", "y (m)", "phi = q1+...+qn (rad)")
+    jac_labels = tuple(f"d{r}/d{c}" for r in ("x", "y", "phi") for c in joints)
+    jdot_labels = tuple(f"d/dt d{r}/d{c}" for r in ("x", "y", "phi") for c in joints)
+    tau_doc = "joint torque command (N m)"
+
+    def tau_out(values, doc=tau_doc):
+        return _vec("tau", doc, values)
+
+    lam_reg = Regulariser("lam", LAM_DEFAULT,
+                          "inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities")
+    eps_grad_reg = Regulariser("eps", EPS_GRADIENT_DEFAULT,
+                               "differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0")
+    eps_avoid_reg = Regulariser("eps", EPS_AVOIDANCE_DEFAULT,
+                                "divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)")
+
+    f = []
+
+    def add(name, doc, inputs, outputs, regs=(), uses_state=False):
+        f.append(FunctionSpec(name, doc, tuple(inputs), tuple(outputs), tuple(regs), uses_state))
+
+    add("fk", "TCP pose [x, y, phi] of the tip of the last link.", [q],
+        [_vec("pose", "TCP pose", e["fk"], pose_labels)])
+    add("jacobian", "Pose Jacobian d[x, y, phi]/dq (rows x, y, phi).", [q],
+        [_mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels)])
+    add("jacobian_dot", "Time derivative of the pose Jacobian along dq.", [q, dq],
+        [_mat("Jdot", "d/dt of the pose Jacobian (m/(rad s))", e["jacobian_dot"], jdot_labels)])
+    add("tcp_velocity", "TCP velocity J(q) dq = [dx, dy, dphi].", [q, dq],
+        [_vec("velocity", "TCP velocity", e["tcp_velocity"], ("dx (m/s)", "dy (m/s)", "dphi (rad/s)"))])
+    add("mass_matrix", "Joint-space inertia matrix M(q) (symmetric positive definite).", [q],
+        [_mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA)])
+    add("coriolis_matrix", "Coriolis matrix C(q, dq) from the Christoffel symbols of M; M dot - 2 C is skew.", [q, dq],
+        [_mat("C", "Coriolis matrix (kg m^2/s)", e["coriolis_matrix"])])
+    c_dq = (e["coriolis_matrix"] * s.dq).applyfunc(sp.expand)
+    add("coriolis_torque", "Coriolis and centrifugal torque C(q, dq) dq.", [q, dq],
+        [_vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE)])
+    add("gravity_torque", "Gravity torque g(q) = dV/dq (gravity along -y).", [q],
+        [_vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)])
+    add("mass_coriolis_gravity", "M(q), C(q, dq) dq and g(q) in one call (one joint CSE).", [q, dq],
+        [_mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA),
+         _vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE),
+         _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)])
+    add("momentum", "Generalised momentum M(q) dq.", [q, dq],
+        [_vec("momentum", "generalised momentum (N m s)", e["momentum"], structure=FORCE)])
+    add("forward_dynamics", "Joint acceleration M^-1 (tau - C dq - g) of the rigid-body model (no friction).",
+        [q, dq, tau_in], [_vec("ddq", "joint accelerations (rad/s^2)", e["forward_dynamics"])])
+    add("manipulability", "Exact manipulability sqrt(det(Jt Jt^T)) of the 2 x n translational Jacobian (Cauchy-Binet).",
+        [q], [_scalar("m", "manipulability (m^2)", e["manipulability"])])
+    if n == 3:
+        add("manipulability_report", "The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4).",
+            [q], [_scalar("m", "manipulability (m^2)", e["manipulability_report"])])
+    add("manipulability_gradient", "Gradient d/dq sqrt(m^2 + eps^2) of the exact manipulability.", [q, eps_grad],
+        [_vec("grad", "gradient (m^2/rad)", e["manipulability_gradient"])], [eps_grad_reg])
+    add("pseudo_inverse", "Damped pseudo-inverse Jt^T (Jt Jt^T + lam^2 I)^-1 of the translational Jacobian.", [q, lam],
+        [_mat("Jpinv", "pseudo-inverse, n x 2 (1/m)", e["pseudo_inverse"],
+              tuple(f"Jpinv({i + 1},{c})" for i in range(n) for c in ("x", "y")))], [lam_reg])
+    add("nullspace_projector", "Dynamically consistent projector I - Jt^T (Jt M^-1 Jt^T + lam^2 I)^-1 Jt M^-1 (Problem 2.5.1).",
+        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector"])], [lam_reg])
+    add("nullspace_projector_static", "Static projector I - Jt^T Jpinv^T (Problem 2.5.7).",
+        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector_static"])], [lam_reg])
+    add("gravity_compensation", "tau = g(q) (Task 4).", [q],
+        [_vec("tau", tau_doc, e["gravity_compensation"], structure=FORCE)])
+    add("joint_pd", "tau = -K_p (q - q_d) - K_d dq + g(q) (Problem 2.2.1 with gravity compensation).",
+        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd"])])
+    add("joint_pd_uncompensated", "tau = -K_p (q - q_d) - K_d dq, no gravity compensation (Task 6).",
+        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd_uncompensated"])])
+    add("cartesian_impedance", "tau = Jt^T (-K (x - x_d) - D dx) + g(q) (Problem 2.3.4 with gravity compensation).",
+        [q, dq, x_d, k_t, d_t], [tau_out(e["cartesian_impedance"])])
+    add("nullspace_damping", "tau = -N D_null dq with the dynamically consistent projector (Problem 2.5.3).",
+        [q, dq, d_null, lam], [tau_out(e["nullspace_damping"])], [lam_reg])
+    add("nullspace_damping_static", "tau = -N D_null dq with the static projector.",
+        [q, dq, d_null, lam], [tau_out(e["nullspace_damping_static"])], [lam_reg])
+    add("singularity_avoidance", "tau = -dU/dq, U = k_s / (2 (m^2 + eps)) while m < m_threshold, exact m (Problem 2.5.6).",
+        [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance"])], [eps_avoid_reg])
+    if n == 3:
+        add("singularity_avoidance_report", "As singularity_avoidance with the report's m = l1 l2 |sin q2|.",
+            [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance_report"])], [eps_avoid_reg])
+    complete_inputs = [q, dq, x_d, k_t, d_t, d_null, k_s, m_thr, eps_avoid, lam]
+    add("complete_control", "Impedance + g + N (-D_null dq) + N tau_avoid with the dynamic projector (Problem 2.5.7).",
+        complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_reg])
+    add("complete_control_static", "As complete_control with the static projector I - Jt^T Jpinv^T (the report's choice).",
+        complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_reg])
+
+    sigma_out = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True,
+                    structure=FORCE)
+    zero_out = Arg("tau_hat", (n,), tau_hat_in.doc, tau_hat_in.labels, (sp.Integer(0),) * n, in_state=True)
+    add("observer_init", "Start the momentum observer: sigma = p(q, dq), tau_hat = 0.", [q, dq],
+        [sigma_out, zero_out], uses_state=True)
+    step_sigma = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_step_sigma"]), in_state=True)
+    step_tau_hat = Arg("tau_hat", (n,), tau_hat_in.doc, tau_hat_in.labels, _flat(e["observer_step_tau_hat"]), in_state=True)
+    add("observer_step", "One explicit-Euler step: sigma += dt (tau + C^T dq - g + tau_hat); tau_hat = K_I (p - sigma).",
+        [q, dq, tau_in, k_i, dt, sigma_in, tau_hat_in], [step_sigma, step_tau_hat], uses_state=True)
+
+    p = model.params
+    values = p.values(robot)
+    fields = []
+    for group, syms in (("length", p.length), ("mass", p.mass), ("com", p.com), ("inertia", p.inertia)):
+        fields.extend(ParamField(sym, group, i, values[sym]) for i, sym in enumerate(syms))
+    fields.append(ParamField(p.gravity, "gravity", None, values[p.gravity]))
+    module = ModuleSpec(robot=robot.name, source=robot.source, n=n, params=tuple(fields), functions=tuple(f),
+                        dq=tuple(s.dq))
+    _check_inputs_cover_outputs(module)
+    return module
+
+
+def _check_inputs_cover_outputs(module: ModuleSpec) -> None:
+    """Every symbol an output uses must be an input or a robot parameter."""
+    params = {f.symbol for f in module.params}
+    for fn in module.functions:
+        known = params | {sym for arg in fn.inputs for sym in arg.values}
+        for arg in fn.outputs:
+            for x in arg.values:
+                missing = sp.sympify(x).free_symbols - known
+                if missing:
+                    names = ", ".join(sorted(str(m) for m in missing))
+                    raise ValueError(f"spec: {fn.name}: output {arg.name} uses {names}, which is not an input")

@@ -1,0 +1,1 @@
+"""Per-target configuration: templates to render and the context they receive."""

@@ -1,0 +1,221 @@
+"""C99 target: which templates to render, and the printed strings they receive.
+
+Each function gets two bodies from one spec: robot parameters read from
+``const PREFIX_params *p``, and (under -DPREFIX_FOLD_PARAMS) the robot file's
+values folded in as constants before CSE. All used inputs are loaded into
+named locals first and outputs are written last, so an output array may alias
+an input and the observer state is updated in place safely.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..cse import Lowered
+from ..printers.c import CPrinter, is_condition
+from ..printers.literals import real_literal
+from ..spec import Arg, FunctionSpec, ModuleSpec
+
+TEMPLATES = (
+    ("c/header.h.j2", "c/{robot}.h"),
+    ("c/source.c.j2", "c/{robot}.c"),
+    ("c/batch.h.j2", "c/{robot}_batch.h"),
+    ("c/batch.c.j2", "c/{robot}_batch.c"),
+    ("c/check.c.j2", "c/{robot}_check.c"),
+)
+LABELS_PER_LINE = 4
+STATE_ARG = "s"
+
+
+def _c_size(arg: Arg) -> int:
+    return max(arg.size, 1)
+
+
+def _label_lines(arg: Arg) -> list[str]:
+    per_line = arg.shape[1] if len(arg.shape) == 2 else LABELS_PER_LINE
+    items = [f"[{i}] {label}" for i, label in enumerate(arg.labels)]
+    return ["  ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
+
+
+def _shape_text(arg: Arg) -> str:
+    if len(arg.shape) == 2:
+        return f", row-major {arg.shape[0]} x {arg.shape[1]}"
+    return ""
+
+
+class CFunctionPrinter:
+    def __init__(self, module: ModuleSpec):
+        self.module = module
+        self.prefix = module.robot
+        self.macro = module.robot.upper()
+        self.real = f"{module.robot}_real"
+        self.printer = CPrinter(self.macro)
+        self.params_by_symbol = {f.symbol: f for f in module.params}
+
+    # signature ------------------------------------------------------------
+    def parameters(self, fn: FunctionSpec) -> list[str]:
+        out = []
+        for arg in fn.inputs:
+            if arg.in_state:
+                continue
+            if arg.is_scalar:
+                out.append(f"{self.real} {arg.name}")
+            else:
+                out.append(f"const {self.real} {arg.name}[{arg.size}]")
+        out.append(f"const {self.prefix}_params *p")
+        if fn.uses_state:
+            out.append(f"{self.prefix}_observer_state *{STATE_ARG}")
+        else:
+            out.extend(f"{self.real} {arg.name}[{_c_size(arg)}]" for arg in fn.outputs)
+        return out
+
+    def prototype(self, fn: FunctionSpec) -> str:
+        return f"void {self.prefix}_{fn.name}({', '.join(self.parameters(fn))})"
+
+    def doc_lines(self, fn: FunctionSpec, ops_params: int, ops_folded: int) -> list[str]:
+        lines = [f"{self.prefix}_{fn.name}: {fn.doc}", ""]
+        for arg in fn.inputs:
+            where = f"{STATE_ARG}->{arg.name}" if arg.in_state else arg.name
+            kind = "in" if arg.is_scalar else "in"
+            size = "" if arg.is_scalar else f"[{arg.size}]"
+            lines.append(f"{kind:<6s}{where}{size}: {arg.doc}{_shape_text(arg)}")
+            if not arg.is_scalar:
+                lines.extend(f"          {line}" for line in _label_lines(arg))
+        lines.append(f"in    p: robot parameters (ignored with {self.macro}_FOLD_PARAMS, may then be NULL)")
+        for arg in fn.outputs:
+            where = f"{STATE_ARG}->{arg.name}" if arg.in_state else arg.name
+            lines.append(f"out   {where}[{_c_size(arg)}]: {arg.doc}{_shape_text(arg)}")
+            lines.extend(f"          {line}" for line in _label_lines(arg))
+        for reg in fn.regularisers:
+            lines.append(f"regularised by {reg.arg}: {reg.how}")
+        lines.append(f"ops: {ops_params} with parameters from p, {ops_folded} with {self.macro}_FOLD_PARAMS "
+                     f"(SymPy count_ops after CSE)")
+        return lines
+
+    # body -----------------------------------------------------------------
+    def body(self, fn: FunctionSpec, lowered: Lowered, folded: bool) -> list[str]:
+        used = set()
+        for _, expr in lowered.temps:
+            used |= expr.free_symbols
+        for out in lowered.outputs:
+            for x in out:
+                used |= sp.sympify(x).free_symbols
+        lines = []
+        for arg in fn.inputs:
+            if arg.is_scalar:
+                if arg.values[0] not in used:
+                    lines.append(f"(void){arg.name};")
+                continue
+            source = f"{STATE_ARG}->{arg.name}" if arg.in_state else arg.name
+            loaded = [(i, sym) for i, sym in enumerate(arg.values) if sym in used]
+            if not loaded and not arg.in_state:
+                lines.append(f"(void){arg.name};")
+            for i, sym in loaded:
+                lines.append(f"const {self.real} {sym.name} = {source}[{i}];")
+        param_loads = []
+        for f in self.module.params:
+            if f.symbol in used:
+                field = f.group if f.index is None else f"{f.group}[{f.index}]"
+                param_loads.append(f"const {self.real} {f.symbol.name} = p->{field};")
+        if folded or not param_loads:
+            lines.append("(void)p;")
+        lines.extend(param_loads)
+        for sym, expr in lowered.temps:
+            ctype = "int" if is_condition(expr) else self.real
+            lines.append(f"const {ctype} {sym.name} = {self.printer.doprint(expr)};")
+        for arg, values in zip(fn.outputs, lowered.outputs):
+            target = f"{STATE_ARG}->{arg.name}" if arg.in_state else arg.name
+            for i, x in enumerate(values):
+                lines.append(f"{target}[{i}] = {self.printer.doprint(sp.sympify(x))};")
+        return lines
+
+
+def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> dict:
+    """Template context: printed strings only. lowered[name] = (with params, folded)."""
+    cp = CFunctionPrinter(module)
+    functions = []
+    for fn in module.functions:
+        with_params, folded = lowered[fn.name]
+        batch_params = ["size_t count"]
+        batch_calls = []
+        for arg in fn.inputs:
+            if arg.in_state:
+                continue
+            batch_params.append(f"const {cp.real} *{arg.name}")
+            batch_calls.append(f"{arg.name}[i]" if arg.is_scalar else f"{arg.name} + {arg.size} * i")
+        batch_params.append(f"const {cp.prefix}_params *p")
+        batch_calls.append("p")
+        if fn.uses_state:
+            batch_params.append(f"{cp.prefix}_observer_state *{STATE_ARG}")
+            batch_calls.append(f"{STATE_ARG} + i")
+        else:
+            for arg in fn.outputs:
+                batch_params.append(f"{cp.real} *{arg.name}")
+                batch_calls.append(f"{arg.name} + {_c_size(arg)} * i")
+        functions.append({
+            "name": f"{cp.prefix}_{fn.name}",
+            "doc": cp.doc_lines(fn, with_params.ops, folded.ops),
+            "prototype": cp.prototype(fn),
+            "body_params": cp.body(fn, with_params, folded=False),
+            "body_folded": cp.body(fn, folded, folded=True),
+            "batch_prototype": f"void {cp.prefix}_{fn.name}_batch({', '.join(batch_params)})",
+            "batch_call": f"{cp.prefix}_{fn.name}({', '.join(batch_calls)});",
+        })
+    defaults = []
+    for f in module.params:
+        field = f.group if f.index is None else f"{f.group}[{f.index}]"
+        defaults.append(f"p->{field} = {cp.macro}_LIT({real_literal(f.value)});")
+    n = module.n
+    return {
+        "robot": module.robot,
+        "macro": cp.macro,
+        "real": cp.real,
+        "source": module.source,
+        "dof": str(n),
+        "param_fields": [f"{cp.real} {group}[{n}];   /* {doc} */" for group, doc in module.param_groups]
+                        + [f"{cp.real} gravity;     /* g0 (m/s^2), along -y */"],
+        "param_defaults": defaults,
+        "state_fields": [f"{cp.real} sigma[{n}];    /* p(0) + integral of (tau + C^T dq - g + tau_hat) dt (N m s) */",
+                         f"{cp.real} tau_hat[{n}];  /* external torque estimate (N m) */"],
+        "functions": functions,
+        "checks": check_context(module),
+    }
+
+
+# ------------------------------------------------------------ the checker
+
+# How the robustness checker samples each input (see templates/c/check.c.j2).
+CHECK_KIND = {
+    "q": "CHECK_ANGLE",
+    "lam": "CHECK_REGULARISER", "eps": "CHECK_REGULARISER",
+    "k_s": "CHECK_POSITIVE", "m_threshold": "CHECK_THRESHOLD", "dt": "CHECK_STEP",
+}
+
+
+def check_context(module: ModuleSpec) -> list[dict]:
+    """Per function: declarations, input filling, the call and the output checks."""
+    cp = CFunctionPrinter(module)
+    out = []
+    for fn in module.functions:
+        decls, fills, checks, call = [], [], [], []
+        for arg in fn.inputs:
+            kind = CHECK_KIND.get(arg.name, "CHECK_BOUNDED")
+            if arg.in_state:
+                fills.append(f"fill(&rng, s.{arg.name}, {arg.size}, {kind}, &nonfinite);")
+                continue
+            decls.append(f"{cp.real} {arg.name}[{max(arg.size, 1)}];")
+            fills.append(f"fill(&rng, {arg.name}, {max(arg.size, 1)}, {kind}, &nonfinite);")
+            call.append(f"{arg.name}[0]" if arg.is_scalar else arg.name)
+        call.append("pp")
+        if fn.uses_state:
+            call.append("&s")
+            for arg in fn.outputs:
+                checks.append(f"bad += check_finite(s.{arg.name}, {arg.size});")
+        else:
+            for arg in fn.outputs:
+                decls.append(f"{cp.real} {arg.name}[{_c_size(arg)}];")
+                call.append(arg.name)
+                checks.append(f"bad += check_finite({arg.name}, {_c_size(arg)});")
+        out.append({"name": f"{cp.prefix}_{fn.name}", "decls": decls, "fills": fills,
+                    "call": f"{cp.prefix}_{fn.name}({', '.join(call)});", "checks": checks,
+                    "uses_state": fn.uses_state})
+    return out

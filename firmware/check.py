@@ -1,0 +1,186 @@
+"""python -m firmware.check --build build/firmware --robot robots/planar3.yaml
+
+The whole `make firmware` check, on what `make firmware-build` produced:
+1. the counting plugin counts known instruction streams exactly, and a
+   faulting firmware ends with its fault status (plugin/selftest.c);
+2. the host reference (the driver and the generated C in double) runs, and
+   its complete_control torque is the torque the simulated loop applied
+   (the recording is that controller's closed loop);
+3. each firmware build (parameters in the struct, folded) runs under
+   qemu-system-arm with a timeout, and every output of every step lies within
+   its float rounding-error bound of the host's double result;
+4. the figures: size, stack, instructions per step.
+Prints a summary and the figures, writes DIR/figures.json; exit status 1 if
+any check fails, 2 if something could not be run at all.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import figures as fig
+from .compare import Comparison, compare_runs
+from .linkmap import LinkMapError, read_link_map, runtime_text_ranges
+from .outputs import DriverOutput, OutputError, parse_driver_output
+from .qemu_run import DEFAULT_TIMEOUT, FirmwareRunError, run_firmware
+from .record_inputs import Recording, RecordingError, load_recording
+from .rounding_bound import LabelBound, bound_driver_outputs
+
+VARIANTS = {"params": False, "folded": True}      # name -> parameters folded in
+ROBOT_NAME = "arm3"                               # firmware/fw_model.h
+FAULT_STATUS = 3                                  # firmware/fw_exit_codes.h FW_EXIT_FAULT
+# Recorded torque (float-rounded inputs, CSV's 10 digits) vs host torque: an
+# input rounding of u |q| moves tau by ~|dtau/dq| u |q| ~ 1e-5 N m; a wrong
+# gain or target would move it by 0.1 .. 10 N m.
+CLOSED_LOOP_TOLERANCE = 1e-4
+
+
+def plugin_selftest(build: Path, timeout: float) -> list[str]:
+    """Problems found by the plugin's self-test firmware (empty list: exact)."""
+    problems = []
+    plugin = build / "plugin" / "libinsn_count.so"
+    res = run_firmware(build / "selftest" / "selftest.elf", plugin=plugin, timeout=timeout)
+    expected = [int(line.split()[1]) for line in res.stdout.splitlines() if line.startswith("expect ")]
+    if not expected:
+        problems.append("plugin self-test printed no expectations")
+    if list(res.regions) != expected:
+        problems.append(f"plugin counts {list(res.regions)} != instruction streams {expected}")
+    fault = run_firmware(build / "selftest" / "fault.elf", timeout=timeout, expect_status=None)
+    if fault.status != FAULT_STATUS:
+        problems.append(f"faulting firmware exited with {fault.status}, expected the fault status {FAULT_STATUS}")
+    return problems
+
+
+def run_host(build: Path, timeout: float) -> DriverOutput:
+    exe = build / "host" / "reference"
+    if not exe.is_file():
+        raise FirmwareRunError(f"{exe}: host reference not built (run `make firmware-build`)")
+    try:
+        proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise FirmwareRunError(f"{exe}: did not finish within {timeout:g} s") from None
+    if proc.returncode != 0:
+        raise FirmwareRunError(f"{exe}: exit status {proc.returncode}: {proc.stderr.strip()[-200:]!r}")
+    return parse_driver_output(proc.stdout, str(exe))
+
+
+def closed_loop_problems(host: DriverOutput, recording: Recording) -> tuple[list[str], float]:
+    steps, tau = host.series("control_step")
+    recorded = recording.arrays["tau"][steps].astype(np.float64)
+    dev = np.abs(tau - recorded) / (1.0 + np.abs(recorded))
+    worst = float(dev.max())
+    if worst > CLOSED_LOOP_TOLERANCE:
+        k, i = np.unravel_index(np.argmax(dev), dev.shape)
+        return ([f"recording: host complete_control torque {tau[k, i]:.9g} differs from the simulated loop's "
+                 f"{recorded[k, i]:.9g} at step {steps[k]} joint {i + 1}: the recording's gains or targets are "
+                 f"not the ones the simulation ran with"], worst)
+    return [], worst
+
+
+@dataclass(frozen=True)
+class VariantRun:
+    variant: str
+    output: DriverOutput                 # what the firmware printed
+    bounds: dict[str, LabelBound]        # rounding-error bound of every output
+    comparison: Comparison
+    figures: dict
+    seconds: float                       # wall time of the QEMU run
+
+
+def run_variant(build: Path, variant: str, robot_path: str, host: DriverOutput, recording: Recording,
+                timeout: float) -> VariantRun:
+    vdir = build / variant
+    ranges = runtime_text_ranges(read_link_map(vdir / "firmware.map"))
+    res = run_firmware(vdir / "firmware.elf", plugin=build / "plugin" / "libinsn_count.so",
+                       timeout=timeout, ranges=ranges)
+    out = parse_driver_output(res.stdout, f"{vdir / 'firmware.elf'} under QEMU")
+    if out.folded != VARIANTS[variant]:
+        raise OutputError(f"{vdir / 'firmware.elf'}: built with fold={out.header['fold']}, expected the {variant} build")
+    bounds = bound_driver_outputs(recording, robot_path, folded=VARIANTS[variant])
+    figures = {
+        "size": fig.size_figures(vdir, ROBOT_NAME, vdir / f"{ROBOT_NAME}.o"),
+        "stack": fig.stack_figures(vdir, ROBOT_NAME, out.stack),
+        "instructions": fig.instruction_figures(out.regions, res.regions, res.regions_in_ranges),
+    }
+    return VariantRun(variant, out, bounds, compare_runs(out, host, bounds), figures, res.seconds)
+
+
+def _summary(variant: str, c: Comparison, seconds: float) -> list[str]:
+    lines = [f"{variant}: {c.entries} outputs over {len(c.labels)} labels compared, QEMU run {seconds:.2f} s: "
+             + ("all within their rounding bound" if c.ok else f"{len(c.failures)} FAILURES")]
+    worst = max(c.labels.values(), key=lambda r: r.max_ratio, default=None)
+    if worst is not None:
+        lines.append(f"  largest |float - double| / bound: {worst.max_ratio:.3f} ({worst.label}, {worst.worst})")
+    amb = sum(r.ambiguous_steps for r in c.labels.values())
+    if amb:
+        lines.append(f"  {amb} label-steps where a Piecewise branch could flip in float (bound covers both)")
+    lines.extend(f"  FAIL {f}" for f in c.failures[:25])
+    return lines
+
+
+def write_json_atomic(path: Path, data) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(data, fh, indent=1, default=float)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m firmware.check", description=__doc__.splitlines()[0])
+    ap.add_argument("--build", type=Path, default=Path("build/firmware"))
+    ap.add_argument("--robot", default="robots/planar3.yaml", help="robot file the generated C was made from")
+    ap.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, help="seconds per QEMU run")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        problems = plugin_selftest(args.build, args.timeout)
+        recording = load_recording(args.build / "recording" / "recording.npz")
+        host = run_host(args.build, args.timeout)
+        loop_problems, loop_dev = closed_loop_problems(host, recording)
+        problems += loop_problems
+        results = {v: run_variant(args.build, v, args.robot, host, recording, args.timeout) for v in VARIANTS}
+    except (FirmwareRunError, OutputError, RecordingError, LinkMapError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except subprocess.CalledProcessError as exc:
+        print(f"error: {' '.join(map(str, exc.cmd))}: exit status {exc.returncode}: "
+              f"{(exc.stderr or '').strip()[-200:]}", file=sys.stderr)
+        return 2
+    print(f"recording: {recording.source}")
+    print(f"plugin self-test: {'exact' if not problems else 'FAILED'}; closed loop: host torque matches the "
+          f"simulated loop's to {loop_dev:.2g} (relative to 1 + |tau|)")
+    for p in problems:
+        print(f"  FAIL {p}")
+    ok = not problems
+    for v, r in results.items():
+        print("\n".join(_summary(v, r.comparison, r.seconds)))
+        ok &= r.comparison.ok
+    figs = {v: r.figures for v, r in results.items()}
+    print(fig.format_figures(figs))
+    write_json_atomic(args.build / "figures.json", {
+        "ok": ok, "recording": recording.source, "figures": figs,
+        "comparison": {v: {lab: {"entries": x.entries, "max_abs_error": x.max_abs_error, "max_ratio": x.max_ratio}
+                           for lab, x in r.comparison.labels.items()} for v, r in results.items()},
+    })
+    print(f"\nfirmware check {'passed' if ok else 'FAILED'} in {time.perf_counter() - t0:.1f} s; "
+          f"figures in {args.build / 'figures.json'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

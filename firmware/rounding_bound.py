@@ -1,0 +1,385 @@
+"""A rigorous bound on the float rounding error of every generated output.
+
+Why a bound and not a fixed tolerance: the outputs differ by orders of
+magnitude in scale and in conditioning (sin of an angle sum near a zero,
+2 x 2 Gram determinants near a singularity, gravity terms cancelling in the
+complete law), so a single rtol/atol is either too loose to catch a real bug
+or fails on honest rounding. Instead, for every output of every step, this
+module evaluates the very expression trees the C is printed from (the spec's
+outputs with NaN guards, robot parameters symbolic or folded, as
+derive.codegen lowers them) and propagates, next to each exact value v, a
+bound e with |float result - v| <= e, using only facts about IEEE single
+precision (unit roundoff u = 2^-24):
+
+- inputs are exact floats (firmware.record_inputs rounds them once): e = 0;
+  a constant or robot parameter is rounded to float once: e = its exact
+  rounding error;
+- a k-term sum or product, evaluated in any order and grouping (so CSE and
+  printer reordering are covered), adds gamma_{k-1} = (k-1)u / (1-(k-1)u)
+  times the sum of |terms| (resp. |product|) (Higham, Accuracy and Stability
+  of Numerical Algorithms, 2nd ed., sec. 3.1 and 3.4); the propagated input
+  errors are bounded exactly: sum e_i, prod(|t_i| + e_i) - prod |t_i|;
+- 1/y: (e_y / (|y| (|y| - e_y))), unbounded once e_y >= |y|; sqrt(x):
+  e_x / (sqrt(x) + sqrt(x - e_x)) (both exact, not linearised); integer
+  powers as the printer writes them, as products and one division;
+- sinf/cosf: |cos x| e + e^2/2 for the argument error plus 1 ulp of the
+  result (newlib's single-precision sin/cos are within 1 ulp); sqrtf is
+  correctly rounded (VSQRT.F32); fabsf is exact;
+- each rounding also adds 2^-150, the absolute error of a subnormal result;
+- a Piecewise whose condition is within its own error bound of flipping
+  covers both branches (the target may take either).
+
+The observer is a recurrence whose state errors contract (its error dynamics
+have eigenvalues 1 - dt K_I); bounding it with absolute values step by step
+would grow like (1 + dt |K_I|)^k and say nothing. Its state update is affine
+in (sigma, tau_hat) with the exact matrix A_k = d(state')/d(state), so the
+bound propagates each step's local rounding error r_j exactly through the
+signed products: |error_k| <= sum_j |A_k ... A_(j+1)| r_j. This neglects only
+u times the state error in the local rounding terms (relative 6e-8).
+
+The host reference is double; its own error (2^-29 of these bounds) is
+neglected. The comparison asserts |firmware - host| <= bound for every
+entry; nothing here is tuned to the observed differences.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+from sympy.core.relational import Relational
+
+U = 2.0 ** -24
+SUBNORMAL_ERROR = 2.0 ** -150
+
+
+def gamma(k: int) -> float:
+    return k * U / (1.0 - k * U)
+
+
+@dataclass(frozen=True)
+class Bounded:
+    """Exact values v (evaluated in double) and bounds e on |float result - v|, per step."""
+    v: np.ndarray
+    e: np.ndarray
+
+
+def float_rounding_error(value) -> float:
+    """|fl32(x) - x| for a constant that the C holds as a float (literal or struct field)."""
+    if isinstance(value, (float, sp.Float)):
+        exact = Fraction(float(value))
+    else:
+        r = sp.Rational(value)
+        exact = Fraction(int(r.p), int(r.q))
+    as_float = Fraction(float(np.float32(float(exact))))
+    err = abs(as_float - exact)
+    return float(err) * (1.0 + 2.0 ** -50)      # round the bound itself up
+
+
+class BoundEvaluator:
+    """Evaluates SymPy trees on arrays of steps, carrying the rounding-error bound."""
+
+    def __init__(self, leaves: dict[sp.Symbol, Bounded], steps: int):
+        self.leaves = leaves
+        self.steps = steps
+        self.memo: dict[sp.Basic, Bounded] = {}
+        self.ambiguous = np.zeros(steps, dtype=bool)     # a branch may differ on the target
+
+    def const(self, value) -> Bounded:
+        v = float(value)
+        return Bounded(np.full(self.steps, v), np.full(self.steps, float_rounding_error(value)))
+
+    def __call__(self, expr) -> Bounded:
+        expr = sp.sympify(expr)
+        hit = self.memo.get(expr)
+        if hit is None:
+            with np.errstate(all="ignore"):
+                hit = self._eval(expr)
+            self.memo[expr] = hit
+        return hit
+
+    @staticmethod
+    def _round(v: np.ndarray, prop: np.ndarray, ops: int, g: float | None = None) -> np.ndarray:
+        """Propagated error plus the rounding of ops operations producing a result near v."""
+        g = gamma(ops) if g is None else g
+        return prop + g * (np.abs(v) + prop) + ops * SUBNORMAL_ERROR
+
+    def _eval(self, x) -> Bounded:
+        if x.is_Symbol:
+            if x not in self.leaves:
+                raise KeyError(f"no input value for symbol {x}")
+            return self.leaves[x]
+        if x.is_Number:
+            return self.const(x)
+        if x.is_Add:
+            terms = [self(a) for a in x.args]
+            v = np.sum([t.v for t in terms], axis=0)
+            prop = np.sum([t.e for t in terms], axis=0)
+            size = np.sum([np.abs(t.v) + t.e for t in terms], axis=0)
+            k = len(terms) - 1
+            return Bounded(v, prop + gamma(k) * size + k * SUBNORMAL_ERROR)
+        if x.is_Mul:
+            coeff, rest = x.as_coeff_Mul()
+            factors = [self(a) for a in sp.Mul.make_args(rest)]
+            sign = 1.0
+            if coeff in (sp.S.One, sp.S.NegativeOne):
+                sign = float(coeff)           # printed as a unary minus: exact
+            else:
+                factors.append(self.const(coeff))
+            v = sign * np.prod([f.v for f in factors], axis=0)
+            upper = np.prod([np.abs(f.v) + f.e for f in factors], axis=0)
+            prop = upper - np.abs(v)
+            k = len(factors) - 1
+            return Bounded(v, prop + gamma(k) * upper + k * SUBNORMAL_ERROR)
+        if x.is_Pow:
+            return self._pow(x)
+        if isinstance(x, sp.sin) or isinstance(x, sp.cos):
+            a = self(x.args[0])
+            v = np.sin(a.v) if isinstance(x, sp.sin) else np.cos(a.v)
+            slope = np.abs(np.cos(a.v)) if isinstance(x, sp.sin) else np.abs(np.sin(a.v))
+            prop = np.minimum(slope * a.e + a.e ** 2 / 2.0, 2.0)
+            return Bounded(v, self._round(v, prop, 1, g=2.0 * U))     # 1 ulp <= 2u |result|
+        if isinstance(x, sp.Abs):
+            a = self(x.args[0])
+            return Bounded(np.abs(a.v), a.e)
+        if isinstance(x, sp.Piecewise):
+            return self._piecewise(x)
+        if type(x).__name__ == "zero_unless_nan":
+            self(x.args[0])
+            return Bounded(np.zeros(self.steps), np.zeros(self.steps))
+        raise NotImplementedError(f"rounding bound: no rule for {type(x).__name__} in {str(x)[:80]}")
+
+    def _reciprocal(self, y: Bounded) -> Bounded:
+        v = 1.0 / y.v
+        ay = np.abs(y.v)
+        prop = np.where(y.e < ay, y.e / (ay * (ay - y.e)), np.inf)
+        return Bounded(v, self._round(v, prop, 1))
+
+    def _sqrt(self, x: Bounded) -> Bounded:
+        if np.any(x.v < 0):
+            raise ValueError("rounding bound: square root of a negative value")
+        v = np.sqrt(x.v)
+        prop = np.where(x.v > 0, x.e / (v + np.sqrt(np.maximum(x.v - x.e, 0.0))), np.sqrt(x.e))
+        return Bounded(v, self._round(v, prop, 1))
+
+    def _power(self, b: Bounded, k: int) -> Bounded:
+        """b^k as the printer writes it: a product of k copies."""
+        if k == 1:
+            return b
+        v = b.v ** k
+        upper = (np.abs(b.v) + b.e) ** k
+        prop = upper - np.abs(v)
+        return Bounded(v, prop + gamma(k - 1) * upper + (k - 1) * SUBNORMAL_ERROR)
+
+    def _pow(self, x) -> Bounded:
+        base, exp = self(x.base), x.exp
+        if exp.is_Integer and int(exp) != 0:
+            k = int(exp)
+            p = self._power(base, abs(k))
+            return p if k > 0 else self._reciprocal(p)
+        if exp.is_Rational and exp.q == 2:
+            k = (abs(int(exp.p)) - 1) // 2                  # x^(k + 1/2) = x^k sqrt(x)
+            root = self._sqrt(base)
+            if k > 0:
+                p = self._power(base, k)
+                v = p.v * root.v
+                upper = (np.abs(p.v) + p.e) * (np.abs(root.v) + root.e)
+                root = Bounded(v, upper - np.abs(v) + gamma(1) * upper + SUBNORMAL_ERROR)
+            return root if exp > 0 else self._reciprocal(root)
+        raise NotImplementedError(f"rounding bound: power {exp} (printed as pow(); no bound for powf)")
+
+    def _condition(self, cond) -> tuple[np.ndarray, np.ndarray]:
+        """(truth per step, whether the float evaluation may decide otherwise)."""
+        if cond == sp.true:
+            return np.ones(self.steps, dtype=bool), np.zeros(self.steps, dtype=bool)
+        if not isinstance(cond, Relational):
+            raise NotImplementedError(f"rounding bound: condition {cond}")
+        lhs, rhs = self(cond.lhs), self(cond.rhs)
+        ops = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
+        if cond.rel_op not in ops:
+            raise NotImplementedError(f"rounding bound: relation {cond.rel_op}")
+        truth = ops[cond.rel_op](lhs.v, rhs.v)
+        # a - b is computed with one more rounding; the decision is safe beyond both bounds
+        margin = lhs.e + rhs.e + U * (np.abs(lhs.v) + np.abs(rhs.v))
+        return truth, np.abs(lhs.v - rhs.v) <= margin
+
+    def _piecewise(self, x) -> Bounded:
+        *pieces, (default_expr, default_cond) = x.args
+        if default_cond != sp.true:
+            raise NotImplementedError("rounding bound: Piecewise without a default branch")
+        result = self(default_expr)
+        for value_expr, cond in reversed(pieces):
+            branch = self(value_expr)
+            truth, unsure = self._condition(cond)
+            v = np.where(truth, branch.v, result.v)
+            e = np.where(truth, branch.e, result.e)
+            other_v = np.where(truth, result.v, branch.v)
+            other_e = np.where(truth, result.e, branch.e)
+            e = np.where(unsure, np.maximum(e, np.abs(other_v - v) + other_e), e)
+            self.ambiguous |= unsure
+            result = Bounded(v, e)
+        return result
+
+
+# ------------------------------------------------------------------ the model side
+
+@lru_cache(maxsize=None)
+def module_spec(robot_path: str):
+    """The spec the generated C was printed from (derive.codegen), for one robot file."""
+    from derive import derive_model, load_robot
+    from derive.codegen.spec import build_spec
+
+    robot = load_robot(robot_path)
+    return build_spec(derive_model(robot.dof), robot)
+
+
+def printed_outputs(fn, folded: bool, param_values: dict) -> list[list[sp.Expr]]:
+    """The output trees derive.codegen prints for fn: parameters folded or not, NaN-guarded."""
+    from derive.codegen.nan_guard import guard_piecewise
+
+    result = []
+    for out in fn.outputs:
+        values = [sp.sympify(v) for v in out.values]
+        if folded:
+            values = [v.xreplace(param_values) for v in values]
+        result.append([guard_piecewise(v) for v in values])
+    return result
+
+
+def parameter_leaves(spec, steps: int) -> dict[sp.Symbol, Bounded]:
+    """Robot parameters as the firmware holds them in its struct: each rounded to float once."""
+    leaves = {}
+    for f in spec.params:
+        leaves[f.symbol] = Bounded(np.full(steps, float(f.value)), np.full(steps, float_rounding_error(f.value)))
+    return leaves
+
+
+# ------------------------------------------------------- the driver's outputs
+
+# Output labels of firmware/main.c that are one stateless generated call each.
+STATELESS_LABELS = (
+    "fk", "jacobian", "jacobian_dot", "mass_matrix", "coriolis_matrix", "gravity_torque", "momentum",
+    "forward_dynamics", "manipulability", "manipulability_report", "manipulability_gradient",
+    "pseudo_inverse", "nullspace_projector", "nullspace_projector_static", "gravity_compensation",
+    "cartesian_impedance", "nullspace_damping", "nullspace_damping_static", "singularity_avoidance",
+    "singularity_avoidance_report", "complete_control", "complete_control_static",
+)
+# control_step: the torque complete_control commands inside the full controller step;
+# observer_*: the observer state printed after observer_init (step 0) and after each observer_step.
+STATE_LABELS = ("control_step", "observer_init_sigma", "observer_init_tau_hat", "observer_sigma", "observer_tau_hat")
+
+
+@dataclass(frozen=True)
+class LabelBound:
+    """Exact values and error bounds of one output label: (steps, width) each."""
+    steps: np.ndarray
+    values: np.ndarray
+    bounds: np.ndarray
+    ambiguous: np.ndarray        # (steps,) a Piecewise branch may differ on the target
+
+
+def _input_leaves(fn, recording, steps_slice=slice(None)) -> dict[sp.Symbol, Bounded]:
+    leaves = {}
+    for arg in fn.inputs:
+        if arg.in_state:
+            continue
+        data = np.asarray(recording.arrays[arg.name][steps_slice], dtype=np.float64)
+        for i, sym in enumerate(arg.values):
+            leaves[sym] = Bounded(data[:, i], np.zeros(data.shape[0]))
+    return leaves
+
+
+def _evaluate(fn, folded, spec, leaves, steps) -> tuple[list[Bounded], np.ndarray]:
+    """All output entries of fn (flattened, in output order) and the ambiguity flags."""
+    ev = BoundEvaluator({**leaves, **({} if folded else parameter_leaves(spec, steps))}, steps)
+    entries = [ev(x) for out in printed_outputs(fn, folded, spec.param_values) for x in out]
+    return entries, ev.ambiguous
+
+
+def _stack(entries: list[Bounded]) -> tuple[np.ndarray, np.ndarray]:
+    return np.stack([b.v for b in entries], axis=1), np.stack([b.e for b in entries], axis=1)
+
+
+def bound_driver_outputs(recording, robot_path: str, folded: bool) -> dict[str, LabelBound]:
+    """Exact value and rounding-error bound of every output firmware/main.c prints."""
+    spec = module_spec(str(robot_path))
+    fns = {fn.name: fn for fn in spec.functions}
+    steps = recording.steps
+    all_steps = np.arange(steps)
+    result: dict[str, LabelBound] = {}
+    for label in STATELESS_LABELS:
+        fn = fns[label]
+        entries, unsure = _evaluate(fn, folded, spec, _input_leaves(fn, recording), steps)
+        v, e = _stack(entries)
+        result[label] = LabelBound(all_steps, v, e, unsure)
+    result["control_step"] = result["complete_control"]
+    result.update(_observer_bounds(spec, fns, recording, folded, result["complete_control"]))
+    return result
+
+
+def _observer_bounds(spec, fns, recording, folded, tau: LabelBound) -> dict[str, LabelBound]:
+    n, steps = spec.n, recording.steps
+    init_fn, step_fn = fns["observer_init"], fns["observer_step"]
+    # observer_init at step 0
+    entries, _ = _evaluate(init_fn, folded, spec, _input_leaves(init_fn, recording, slice(0, 1)), 1)
+    sigma0, sigma0_e = _stack(entries[:n])
+    out = {"observer_init_sigma": LabelBound(np.array([0]), sigma0, sigma0_e, np.zeros(1, bool)),
+           "observer_init_tau_hat": LabelBound(np.array([0]), np.zeros((1, n)), np.zeros((1, n)), np.zeros(1, bool))}
+
+    # 1. the exact state chain, sequentially, in double
+    state_syms = [s for arg in step_fn.inputs if arg.in_state for s in arg.values]
+    other = [a for a in step_fn.inputs if not a.in_state]
+    exprs = [x for o in printed_outputs(step_fn, folded, spec.param_values) for x in o]
+    params = {} if folded else spec.param_values
+    in_syms = [s for a in other for s in a.values]
+    step_exact = sp.lambdify(in_syms + state_syms, [sp.sympify(x).xreplace(params) for x in exprs], "numpy")
+    # A = d(state')/d(state): constant coefficients of an affine update
+    jac = sp.Matrix([sp.sympify(x) for x in exprs]).jacobian(state_syms).xreplace(params)
+    jac_fn = sp.lambdify(in_syms, jac, "numpy")
+
+    def inputs_at(k):
+        row = []
+        for a in other:
+            data = tau.values[k] if a.name == "tau" else recording.arrays[a.name][k].astype(np.float64)
+            row.extend(np.atleast_1d(data).tolist())
+        return row
+
+    state = np.concatenate([sigma0[0], np.zeros(n)])
+    states_before = np.empty((steps, 2 * n))
+    states_after = np.empty((steps, 2 * n))
+    amplification = np.empty((steps, 2 * n, 2 * n))
+    for k in range(steps):
+        args = inputs_at(k)
+        states_before[k] = state
+        state = np.array(step_exact(*args, *state), dtype=np.float64)
+        states_after[k] = state
+        amplification[k] = np.array(jac_fn(*args), dtype=np.float64)
+
+    # 2. local rounding error of every step at once (state exact, tau carries its bound)
+    leaves = _input_leaves(step_fn, recording)
+    tau_arg = next(a for a in other if a.name == "tau")
+    for i, sym in enumerate(tau_arg.values):
+        leaves[sym] = Bounded(tau.values[:, i], tau.bounds[:, i])
+    for i, sym in enumerate(state_syms):
+        leaves[sym] = Bounded(states_before[:, i], np.zeros(steps))
+    entries, unsure = _evaluate(step_fn, folded, spec, leaves, steps)
+    values, local = _stack(entries)
+    if not np.allclose(values, states_after, rtol=1e-12, atol=1e-12):
+        worst = float(np.max(np.abs(values - states_after)))
+        raise AssertionError(f"observer chain: tree evaluation and lambdify disagree by {worst:g}")
+
+    # 3. propagate through the signed products of A (contracting), then take |.|
+    injected = [np.concatenate([sigma0_e[0], np.zeros(n)])]
+    products = [np.eye(2 * n)]
+    bounds = np.empty((steps, 2 * n))
+    for k in range(steps):
+        products = [amplification[k] @ p for p in products]
+        products.append(np.eye(2 * n))
+        injected.append(local[k])
+        bounds[k] = sum(np.abs(p) @ c for p, c in zip(products, injected))
+    unsure_state = np.logical_or.accumulate(unsure | tau.ambiguous)
+    out["observer_sigma"] = LabelBound(np.arange(steps), states_after[:, :n], bounds[:, :n], unsure_state)
+    out["observer_tau_hat"] = LabelBound(np.arange(steps), states_after[:, n:], bounds[:, n:], unsure_state)
+    return out

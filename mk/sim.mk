@@ -1,0 +1,63 @@
+# Simulator (issue 4): the C inner loop (sim/csrc) compiled with the generated
+# C of each robot into build/sim/libsim_<robot>.so, loaded by sim/native.py.
+#   make sim-lib     build the shared libraries
+#   make report      run every scenario in sim/scenarios, write report/
+#   make sim-bench   C closed-loop RK4 step vs MuJoCo RK4 mj_step, whole-report wall time
+
+SIM_ROBOTS ?= arm3
+SIM_GEN_DIR ?= generated/c
+SIM_BUILD := build/sim
+SIM_CC ?= gcc
+SIM_SRC := sim/csrc/sim_loop.c
+SIM_HDR := sim/csrc/sim_loop.h
+# No -ffast-math: the loop's NaN/Inf checks rely on IEEE semantics.
+SIM_CFLAGS := -std=c11 -O2 -fPIC -Wall -Wextra
+SIM_LIBS := $(foreach r,$(SIM_ROBOTS),$(SIM_BUILD)/libsim_$(r).so)
+SIM_PY := $(shell find sim -name '*.py' -not -path '*/__pycache__/*')
+SIM_SCENARIOS := $(wildcard sim/scenarios/*.yaml)
+
+.PHONY: sim-lib report sim-bench sim-clean
+
+sim-lib: $(SIM_LIBS)
+
+# The loop is compiled per robot: names come from -DSIM_ROBOT, the joint count
+# from the generated <NAME>_DOF. Our own file builds with -Werror; the
+# generated files are the codegen's and keep their own warning policy.
+# `generate` (mk/codegen.mk) runs first; its stamp is a real prerequisite so a
+# regeneration relinks, while the phony target itself would relink every time.
+SIM_GEN_STAMP := $(CODEGEN_STAMP)
+
+$(SIM_BUILD)/%/sim_loop.o: $(SIM_SRC) $(SIM_HDR) $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+	@mkdir -p $(dir $@)
+	$(SIM_CC) $(SIM_CFLAGS) -Werror -I$(SIM_GEN_DIR) -Isim/csrc -DSIM_ROBOT=$* \
+	    -DSIM_DOF=$(shell echo $* | tr a-z A-Z)_DOF '-DSIM_ROBOT_HEADER="$*.h"' -c $< -o $@
+
+$(SIM_BUILD)/%/model.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+	@mkdir -p $(dir $@)
+	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
+
+$(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+	@mkdir -p $(dir $@)
+	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
+
+# Written to a temporary name and renamed: a failed link leaves no library.
+$(SIM_BUILD)/libsim_%.so: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_batch.o
+	$(SIM_CC) -shared -o $@.tmp $^ -lm && mv -f $@.tmp $@
+
+# The main job's report: every scenario, figures, summary.json, index.html.
+report/index.html: $(SIM_LIBS) $(SIM_PY) $(SIM_SCENARIOS) $(wildcard robots/*.yaml) $(VENV_STAMP)
+	$(PY) -m sim report --out report
+
+report: report/index.html
+
+sim-bench: $(SIM_LIBS)
+	$(PY) benchmarks/sim/bench_step.py
+	$(PY) benchmarks/sim/bench_report.py
+
+sim-clean:
+	rm -rf $(SIM_BUILD) report
+
+.PRECIOUS: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_batch.o
+
+ALL_TARGETS += report
+TEST_PREREQS += $(SIM_LIBS)

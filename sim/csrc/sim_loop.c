@@ -1,0 +1,247 @@
+/* Closed-loop fixed-step RK4 simulation over a generated arm model; see sim_loop.h. */
+#include "sim_loop.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include SIM_ROBOT_HEADER
+
+#define SIM_CAT2(a, b) a##_##b
+#define SIM_CAT(a, b) SIM_CAT2(a, b)
+#define GEN(fn) SIM_CAT(SIM_ROBOT, fn) /* GEN(fk) -> arm3_fk */
+
+#define N SIM_DOF
+typedef GEN(real) real_t;
+typedef GEN(params) params_t;
+typedef GEN(observer_state) observer_t;
+
+/* The record and config are double; the generated code must be too. */
+_Static_assert(sizeof(real_t) == sizeof(double), "build the generated code with double precision");
+
+int sim_dof(void) { return N; }
+
+static int all_finite(const double *v, int n)
+{
+    for (int i = 0; i < n; ++i)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+static void params_from_array(const double *a, params_t *p)
+{
+    for (int i = 0; i < N; ++i) {
+        p->length[i] = a[i];
+        p->mass[i] = a[N + i];
+        p->com[i] = a[2 * N + i];
+        p->inertia[i] = a[3 * N + i];
+    }
+    p->gravity = a[4 * N];
+}
+
+/* Wall contact: one-sided spring-damper on the penetration depth d along the
+ * normal; the force only pushes (clamped at 0), so the wall never pulls the
+ * TCP back in while it separates. Returns d (0 in free space). */
+static double wall_force(const sim_config *c, const params_t *p, const double *q, const double *dq,
+                         double force[2], double jacobian[3 * N])
+{
+    double pose[3], velocity[3];
+    force[0] = force[1] = 0.0;
+    GEN(fk)(q, p, pose);
+    double depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] +
+                     (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
+    if (depth <= 0.0) return 0.0;
+    GEN(jacobian)(q, p, jacobian);
+    GEN(tcp_velocity)(q, dq, p, velocity);
+    double v_n = velocity[0] * c->wall_normal[0] + velocity[1] * c->wall_normal[1];
+    double f = c->wall_stiffness * depth - c->wall_damping * v_n;
+    if (f < 0.0) f = 0.0;
+    force[0] = f * c->wall_normal[0];
+    force[1] = f * c->wall_normal[1];
+    return depth;
+}
+
+/* Torques of the plant besides the command: friction and J^T F of the wall. */
+static double plant_torques(const sim_config *c, const params_t *p, const double *q, const double *dq,
+                            double friction[N], double contact[N], double force[2])
+{
+    double depth = 0.0, jac[3 * N];
+    for (int i = 0; i < N; ++i) {
+        friction[i] = -c->joint_damping[i] * dq[i];
+        contact[i] = 0.0;
+    }
+    force[0] = force[1] = 0.0;
+    if (c->wall_enabled) {
+        depth = wall_force(c, p, q, dq, force, jac);
+        if (depth > 0.0)
+            for (int j = 0; j < N; ++j) contact[j] = jac[j] * force[0] + jac[N + j] * force[1];
+    }
+    return depth;
+}
+
+/* x = [q, dq]; xdot = [dq, ddq] with tau held. */
+static void plant_rate(const sim_config *c, const params_t *p, const double *x, const double *tau, double *xdot)
+{
+    double friction[N], contact[N], force[2], total[N];
+    plant_torques(c, p, x, x + N, friction, contact, force);
+    for (int i = 0; i < N; ++i) total[i] = tau[i] + friction[i] + contact[i];
+    GEN(forward_dynamics)(x, x + N, total, p, xdot + N);
+    memcpy(xdot, x + N, sizeof(double) * N);
+}
+
+static void rk4_step(const sim_config *c, const params_t *p, double *x, const double *tau)
+{
+    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y[2 * N];
+    const double h = c->dt;
+    plant_rate(c, p, x, tau, k1);
+    for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k1[i];
+    plant_rate(c, p, y, tau, k2);
+    for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k2[i];
+    plant_rate(c, p, y, tau, k3);
+    for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + h * k3[i];
+    plant_rate(c, p, y, tau, k4);
+    for (int i = 0; i < 2 * N; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+/* One evaluation of the selected generated law. */
+static void control(const sim_config *c, const params_t *p, const double *q, const double *dq, double tau[N])
+{
+    switch (c->controller) {
+    case SIM_CTRL_GRAVITY_COMPENSATION:
+        GEN(gravity_compensation)(q, p, tau);
+        break;
+    case SIM_CTRL_JOINT_PD:
+        GEN(joint_pd)(q, dq, c->q_d, c->K_p, c->K_d, p, tau);
+        break;
+    case SIM_CTRL_JOINT_PD_UNCOMPENSATED:
+        GEN(joint_pd_uncompensated)(q, dq, c->q_d, c->K_p, c->K_d, p, tau);
+        break;
+    case SIM_CTRL_CARTESIAN_IMPEDANCE:
+        GEN(cartesian_impedance)(q, dq, c->x_d, c->K, c->D, p, tau);
+        break;
+    case SIM_CTRL_COMPLETE_CONTROL:
+        GEN(complete_control)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam, p, tau);
+        break;
+    case SIM_CTRL_COMPLETE_CONTROL_STATIC:
+        GEN(complete_control_static)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam,
+                                     p, tau);
+        break;
+    default:
+        for (int i = 0; i < N; ++i) tau[i] = 0.0;
+        break;
+    }
+}
+
+static int fail(char *message, size_t len, int status, const char *fmt, double t, const double *v)
+{
+    if (message && len) {
+        if (v)
+            snprintf(message, len, fmt, t, v[0], v[1], v[N - 1]);
+        else
+            snprintf(message, len, fmt, t);
+    }
+    return status;
+}
+
+static int check_config(const sim_config *c, const sim_record *r, char *message, size_t len)
+{
+    const char *missing = NULL;
+    if (!c->params) missing = "params";
+    else if (!c->joint_damping) missing = "joint_damping";
+    else if ((c->controller == SIM_CTRL_JOINT_PD || c->controller == SIM_CTRL_JOINT_PD_UNCOMPENSATED) &&
+             (!c->q_d || !c->K_p || !c->K_d)) missing = "q_d, K_p or K_d";
+    else if (c->controller >= SIM_CTRL_CARTESIAN_IMPEDANCE && (!c->x_d || !c->K || !c->D)) missing = "x_d, K or D";
+    else if (c->controller >= SIM_CTRL_COMPLETE_CONTROL && !c->D_null) missing = "D_null";
+    else if (!r->q || !r->dq || !r->q_meas || !r->dq_meas || !r->tau || !r->tau_hat) missing = "a state record array";
+    if (missing) {
+        if (message && len) snprintf(message, len, "config: %s not given", missing);
+        return SIM_BAD_CONFIG;
+    }
+    if (!(c->dt > 0.0) || c->n_steps < 0 || c->controller < SIM_CTRL_NONE ||
+        c->controller > SIM_CTRL_COMPLETE_CONTROL_STATIC) {
+        if (message && len) snprintf(message, len, "config: dt must be > 0, n_steps >= 0, controller known");
+        return SIM_BAD_CONFIG;
+    }
+    return SIM_OK;
+}
+
+int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record *r, long *rows, char *message,
+            size_t message_len)
+{
+    params_t p;
+    observer_t obs;
+    double x[2 * N];
+    int status;
+
+    if (rows) *rows = 0;
+    if (message && message_len) message[0] = '\0';
+    if ((status = check_config(c, r, message, message_len)) != SIM_OK) return status;
+    params_from_array(c->params, &p);
+    memcpy(x, q0, sizeof(double) * N);
+    memcpy(x + N, dq0, sizeof(double) * N);
+    if (!all_finite(x, 2 * N))
+        return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: q0 or dq0 is not finite", 0.0, NULL);
+
+    for (long k = 0; k <= c->n_steps; ++k) {
+        const double t = (double)k * c->dt;
+        double *q = r->q + k * N, *dq = r->dq + k * N;
+        double *qm = r->q_meas + k * N, *dqm = r->dq_meas + k * N;
+        double *tau = r->tau + k * N;
+
+        memcpy(q, x, sizeof(double) * N);
+        memcpy(dq, x + N, sizeof(double) * N);
+        for (int i = 0; i < N; ++i) {
+            qm[i] = q[i] + (c->noise_q ? c->noise_q[k * N + i] : 0.0);
+            dqm[i] = dq[i] + (c->noise_dq ? c->noise_dq[k * N + i] : 0.0);
+        }
+        if (!all_finite(qm, N) || !all_finite(dqm, N))
+            return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: a noise sample is not finite", t, NULL);
+
+        control(c, &p, qm, dqm, tau);
+        if (!all_finite(tau, N))
+            return fail(message, message_len, SIM_NONFINITE_TORQUE,
+                        "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
+                        "(singular configuration with lam = 0?)", t, qm);
+        if (c->K_I) {
+            if (k == 0) GEN(observer_init)(qm, dqm, &p, &obs);
+            GEN(observer_step)(qm, dqm, tau, c->K_I, c->dt, &p, &obs);
+            memcpy(r->tau_hat + k * N, obs.tau_hat, sizeof(double) * N);
+        } else {
+            memset(r->tau_hat + k * N, 0, sizeof(double) * N);
+        }
+        if (rows) *rows = k + 1;
+
+        if (k == c->n_steps) break;
+        rk4_step(c, &p, x, tau);
+        if (!all_finite(x, 2 * N))
+            return fail(message, message_len, SIM_NONFINITE_STATE,
+                        "t=%g s: the state became non-finite (integration diverged; reduce dt or stiffness)",
+                        t + c->dt, NULL);
+    }
+    return SIM_OK;
+}
+
+int sim_outputs(const sim_config *c, long rows, sim_record *r)
+{
+    params_t p;
+    if (!c->params || !c->joint_damping || !r->q || !r->dq || !r->q_meas || !r->dq_meas || !r->tau ||
+        !r->tau_task || !r->tau_contact || !r->tau_friction || !r->pose || !r->tcp_velocity || !r->contact_force ||
+        !r->penetration || !r->manipulability)
+        return SIM_BAD_CONFIG;
+    params_from_array(c->params, &p);
+    for (long k = 0; k < rows; ++k) {
+        const double *q = r->q + k * N, *dq = r->dq + k * N;
+        double *task = r->tau_task + k * N;
+        if (c->controller == SIM_CTRL_COMPLETE_CONTROL || c->controller == SIM_CTRL_COMPLETE_CONTROL_STATIC)
+            GEN(cartesian_impedance)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, &p, task);
+        else
+            memcpy(task, r->tau + k * N, sizeof(double) * N);
+        r->penetration[k] = plant_torques(c, &p, q, dq, r->tau_friction + k * N, r->tau_contact + k * N,
+                                          r->contact_force + 2 * k);
+        GEN(fk)(q, &p, r->pose + 3 * k);
+        GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);
+        GEN(manipulability)(q, &p, r->manipulability + 2 * k);
+        GEN(manipulability_report)(q, &p, r->manipulability + 2 * k + 1);
+    }
+    return SIM_OK;
+}

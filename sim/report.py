@@ -1,0 +1,149 @@
+"""`python -m sim report`: run every scenario, write figures, CSVs, summary.json, index.html.
+
+All scenarios are validated before anything runs; all output is written to
+a temporary directory beside the destination and swapped in at the end, so
+a failure leaves the previous report untouched.
+"""
+from __future__ import annotations
+
+import html
+import json
+import multiprocessing
+import os
+import shutil
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+from . import verdicts
+from .files import write_text
+from .model import generated_model
+from .plots import save_figure
+from .run import Run, simulate
+from .scenario import Scenario, load_scenario
+from .trajectory import write_csv
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+FIGURE_WORKERS = 2          # the machine has 2 cores; figures dominate the report's wall time
+
+
+def discover(directory: Path = SCENARIO_DIR) -> list[Scenario]:
+    """Every scenario file, validated (raises ScenarioError on the first bad one)."""
+    return [load_scenario(p) for p in sorted(Path(directory).glob("*.yaml"))]
+
+
+def _write_run(job) -> str:
+    scenario, gains, trajectory, folder = job
+    folder.mkdir(parents=True, exist_ok=True)
+    write_csv(trajectory, folder / "trajectory.csv")
+    save_figure(scenario, gains, trajectory, folder / "figure.png")
+    return scenario.name
+
+
+def write_run_outputs(runs: list[Run], out: Path, workers: int = FIGURE_WORKERS) -> None:
+    jobs = [(r.scenario, r.gains, r.trajectory.every(r.scenario.output_every), out / r.scenario.name) for r in runs]
+    if workers > 1 and len(jobs) > 1:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            for _ in pool.imap_unordered(_write_run, jobs):
+                pass
+    else:
+        for job in jobs:
+            _write_run(job)
+
+
+def build_summary(runs: list[Run]) -> dict:
+    by_task: dict[int, list[Run]] = defaultdict(list)
+    for r in runs:
+        if r.scenario.task is not None:
+            by_task[r.scenario.task].append(r)
+    ctx = verdicts.Context({r.scenario.name: r for r in runs}, generated_model)
+    tasks = [verdicts.summarize(task, by_task[task], ctx).to_json() for task in sorted(by_task)]
+    return {"tasks": tasks,
+            "matches": sum(t["verdict"] == "matches" for t in tasks),
+            "differs": sum(t["verdict"] == "differs" for t in tasks)}
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {_fmt(x)}" for k, x in v.items()) + "}"
+    return str(v)
+
+
+def render_html(summary: dict) -> str:
+    e = html.escape
+    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>Simulation vs report</title><style>",
+             "body{font-family:sans-serif;max-width:1300px;margin:auto;padding:1em}"
+             ".run{display:flex;gap:1.5em;align-items:flex-start;border-top:1px solid #ccc;padding:1em 0}"
+             ".run img{width:640px;flex:none}.side{flex:1}"
+             "blockquote{background:#f5f5f0;margin:0;padding:.5em 1em;border-left:4px solid #bba}"
+             "table{border-collapse:collapse;font-size:90%;margin:.5em 0}td,th{border:1px solid #ccc;padding:3px 6px;"
+             "vertical-align:top}.matches{color:#070}.differs{color:#a40}</style></head><body>",
+             "<h1>The report's tasks on the generated code</h1>",
+             f"<p>{summary['matches']} tasks match the report, {summary['differs']} differ (reasons given). "
+             "Each figure is our run; the report's claim for it is beside it.</p>"]
+    for task in summary["tasks"]:
+        v = task["verdict"]
+        parts.append(f"<h2 id='task{task['task']}'>Task {task['task']}: <span class='{v}'>{v}</span></h2>")
+        parts.append("<table><tr><th>check</th><th>ours</th><th>report</th><th>verdict</th><th>reason</th></tr>")
+        for c in task["checks"]:
+            parts.append(f"<tr><td>{e(c['what'])}</td><td>{e(_fmt(c['ours']))}</td><td>{e(_fmt(c['report']))}</td>"
+                         f"<td class='{c['verdict']}'>{c['verdict']}</td><td>{e(c['reason'])}</td></tr>")
+        parts.append("</table>")
+        for run in task["runs"]:
+            parts.append(f"<div class='run'><img src='{e(run['scenario'])}/figure.png' alt='{e(run['scenario'])}'>"
+                         f"<div class='side'><h3>{e(run['title'] or run['scenario'])}</h3>"
+                         f"<p><b>Report (Figure {e(str(run['report_figure']))}):</b></p>"
+                         f"<blockquote>{e(run['claim'] or '')}</blockquote>"
+                         f"<p><b>Stated:</b> {e(_fmt(run['stated']))}</p>"
+                         f"<p>Scenario <code>{e(run['scenario'])}.yaml</code>, {run['steps']} steps of "
+                         f"{run['dt']:g} s in {run['loop_seconds']:.3g} s (C loop); "
+                         f"<a href='{e(run['scenario'])}/trajectory.csv'>trajectory.csv</a></p></div></div>")
+    parts.append("</body></html>\n")
+    return "\n".join(parts)
+
+
+def make_report(out: Path, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS) -> dict:
+    t_start = time.perf_counter()
+    scenarios = discover() if scenarios is None else scenarios
+    runs = []
+    for i, sc in enumerate(scenarios, 1):
+        r = simulate(sc)
+        runs.append(r)
+        log(f"[{i:2d}/{len(scenarios)}] task {sc.task or '-':>2} {sc.name:<45s} {sc.n_steps:7d} steps "
+            f"{r.wall_seconds * 1e3:7.1f} ms")
+    t_sim = time.perf_counter()
+    summary = build_summary(runs)
+    out = Path(out).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        write_run_outputs(runs, staging, workers)
+        t_out = time.perf_counter()
+        summary["timing_s"] = {"simulate": round(t_sim - t_start, 3), "outputs": round(t_out - t_sim, 3)}
+        write_text(staging / "summary.json", json.dumps(summary, indent=1) + "\n")
+        write_text(staging / "index.html", render_html(summary))
+        _swap_in(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    for task in summary["tasks"]:
+        why = f" ({task['reason']})" if task["verdict"] != "matches" else ""
+        log(f"task {task['task']:>2}: {task['verdict']}{why}")
+    log(f"report: {out / 'index.html'} ({time.perf_counter() - t_start:.1f} s)")
+    return summary
+
+
+def _swap_in(staging: Path, out: Path) -> None:
+    os.chmod(staging, 0o755)
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+        os.rename(out, old / out.name)
+        os.rename(staging, out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.rename(staging, out)

@@ -1,0 +1,376 @@
+"""Per task: our key numbers, the report's stated values, and a verdict.
+
+The report's claims and stated numbers live in each scenario's `report:`
+block; this module turns a task's runs into checks. A check is "matches"
+when our number agrees with the report's statement within the stated
+tolerance, otherwise "differs" with the reason. Acceptance bounds that are
+ours (not the report's) are named constants, shared with the tests.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import analysis
+from .run import Run
+
+PENETRATION_BOUND_M = 2e-3          # wall: the TCP never passes the wall by more than this
+HOLD_BOUND_RAD = 1e-6               # Task 4: gravity compensation keeps q at q0 within this
+FINAL_ANGLE_TOL_DEG = 0.1           # Tasks 2/3: settled angles
+FINAL_POSITION_TOL_M = 1e-3         # Tasks 3/8/10: settled TCP positions
+TABLE_TOL = 0.01                    # Task 7: the report prints two decimals
+UNDERDAMPED_OVERSHOOT_PCT = 5.0     # a response with more overshoot than this is oscillatory
+NO_OVERSHOOT_PCT = 1.0              # ... and with less than this it has none
+SELF_MOTION_SPEED = 0.01            # rad/s: below this the nullspace motion counts as settled
+AVOIDANCE_M_BOUND = 0.03            # Task 17: the exact m stays above this with avoidance
+DETECTION_FRACTION = 0.5            # Tasks 11/12: detected when |tau_hat| reaches half the contact torque
+
+
+@dataclass
+class Check:
+    what: str
+    ours: object
+    report: object
+    verdict: str
+    reason: str = ""
+
+
+@dataclass
+class TaskSummary:
+    task: int
+    runs: list[dict] = field(default_factory=list)
+    checks: list[Check] = field(default_factory=list)
+
+    @property
+    def verdict(self) -> str:
+        return "matches" if all(c.verdict == "matches" for c in self.checks) else "differs"
+
+    def to_json(self) -> dict:
+        return {"task": self.task, "verdict": self.verdict,
+                "reason": "; ".join(c.reason for c in self.checks if c.verdict != "matches"),
+                "checks": [asdict(c) for c in self.checks], "runs": self.runs}
+
+
+def _check(what, ours, report, ok: bool, reason_if_not: str, reason_if_ok: str = "") -> Check:
+    return Check(what=what, ours=_plain(ours), report=_plain(report), verdict="matches" if ok else "differs",
+                 reason=reason_if_ok if ok else reason_if_not)
+
+
+def _plain(v):
+    """JSON-friendly: numpy to lists/floats, rounded to 6 significant digits."""
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _plain(v.tolist())
+    if isinstance(v, (float, np.floating)):
+        return float(f"{float(v):.6g}")
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def _wrap_deg(a):
+    return (np.asarray(a) + 180.0) % 360.0 - 180.0
+
+
+def _stated(run: Run) -> dict:
+    return run.scenario.report.get("stated", {}) or {}
+
+
+def _by_suffix(runs: list[Run], suffix: str) -> Run:
+    for r in runs:
+        if r.scenario.name.endswith(suffix):
+            return r
+    raise KeyError(f"no run named *{suffix} among {[r.scenario.name for r in runs]}")
+
+
+# --- tasks -------------------------------------------------------------------
+
+def task_2(runs, ctx):
+    out = []
+    for r in runs:
+        q_end = np.degrees(r.trajectory.q[-1])
+        want = np.array(_stated(r)["q_steady_deg"])
+        err = np.abs(_wrap_deg(q_end - want)).max()
+        out.append(_check("settled joint angles (deg) at t_end", q_end, want, err < FINAL_ANGLE_TOL_DEG,
+                          f"settled {err:.3g} deg away from the report's value"))
+    return out
+
+
+def task_3(runs, ctx):
+    out = []
+    for r in runs:
+        tr, st = r.trajectory, _stated(r)
+        xy_err = np.abs(tr.pose[-1, :2] - np.array(st["x_steady"])).max()
+        phi_err = abs(_wrap_deg(np.degrees(tr.pose[-1, 2]) - st["phi_steady_deg"]))
+        speed = np.abs(tr.tcp_velocity[-1]).max()
+        out.append(_check("settled TCP [x, y] (m) and phi (deg)", list(tr.pose[-1, :2]) + [np.degrees(tr.pose[-1, 2])],
+                          st["x_steady"] + [st["phi_steady_deg"]],
+                          xy_err < FINAL_POSITION_TOL_M and phi_err < FINAL_ANGLE_TOL_DEG,
+                          f"TCP {xy_err:.3g} m / {phi_err:.3g} deg away from the report's value"))
+        out.append(_check("TCP speed at t_end (max of |dx|, |dy|, |dphi|)", speed, st["dx_steady"], speed < 1e-3,
+                          f"still moving at {speed:.3g}"))
+    return out
+
+
+def task_4(runs, ctx):
+    out = []
+    for r in runs:
+        dev = np.abs(r.trajectory.q - r.scenario.q0).max()
+        out.append(_check("largest |q - q0| over the run (rad)", dev, _stated(r)["q_steady_deg"], dev < HOLD_BOUND_RAD,
+                          f"drifted {dev:.3g} rad from q0"))
+    return out
+
+
+def _classify(runs, metric, kinds):
+    """Each run's response class from its step response: oscillatory when some
+    coordinate swings across the target twice or more; otherwise the fastest
+    settling run is the well/critically damped one and the slower ones are
+    over-damped. A coupled, non-oscillating response may still overshoot in
+    one joint (one crossing), so overshoot alone does not decide."""
+    out = []
+    metrics = {r.scenario.name: metric(r) for r in runs}
+    finite = [m["settle_time_s"] for m in metrics.values() if m["settle_time_s"] is not None]
+    fastest = min(finite) if finite else None
+    for r in runs:
+        m = metrics[r.scenario.name]
+        kind = _stated(r)["response"]
+        sw, ov, ts = m["crossings"], m["overshoot_pct"], m["settle_time_s"]
+        if kind in kinds["oscillatory"]:
+            ok, why = sw >= 2, f"{sw} crossing(s) of the target: it does not oscillate"
+        elif kind in kinds["over"]:
+            ok = sw <= 1 and (ts is None or (fastest is not None and ts > fastest))
+            why = f"{sw} crossing(s), settles at {ts} s (fastest run of the task: {fastest} s)"
+        else:
+            ok = sw <= 1 and ts is not None and ts == fastest
+            why = f"{sw} crossing(s), settles at {ts} s (fastest run of the task: {fastest} s)"
+        out.append(_check(f"{r.scenario.name}: {kind} (crossings of the target, overshoot %, 2 % settling s)",
+                          [sw, ov, ts], kind, ok, why))
+    return out
+
+
+def task_5(runs, ctx):
+    metric = lambda r: analysis.joint_step_response(r.trajectory, r.scenario.q0, r.gains.q_d)  # noqa: E731
+    return _classify(runs, metric, {"oscillatory": ("underdamped",), "over": ("overdamped",)})
+
+
+def task_6(runs, ctx):
+    out = []
+    for r in runs:
+        tr = r.trajectory
+        q_ss = tr.q[-1]
+        predicted = -np.linalg.solve(r.gains.K_p, ctx.model(r).gravity_torque(q_ss))
+        error = q_ss - r.gains.q_d
+        gap = np.abs(error - predicted).max()
+        out.append(_check("steady-state error q_ss - q_d (deg) against -K_p^-1 g(q_ss)",
+                          {"error_deg": np.degrees(error), "minus_Kp_inv_g_deg": np.degrees(predicted), "gap_rad": gap},
+                          "a steady-state error", np.abs(error).max() > np.radians(1.0) and gap < 1e-6,
+                          f"error {np.degrees(np.abs(error).max()):.3g} deg, gap to K_p^-1 g = {gap:.3g} rad"))
+        compensated = ctx.runs.get("task05_pd_well_damped")
+        if compensated is not None:
+            rms6 = float(np.sqrt(np.mean(tr.tau ** 2)))
+            rms5 = float(np.sqrt(np.mean(compensated.trajectory.tau ** 2)))
+            out.append(_check("rms torque (N m), without vs with gravity compensation (Task 5 well-damped)",
+                              [rms6, rms5], "torque demand increases", rms6 > rms5,
+                              f"rms torque {rms6:.3g} N m is not above {rms5:.3g} N m"))
+    return out
+
+
+def task_7(runs, ctx):
+    out = []
+    for r in runs:
+        st = _stated(r)
+        table = np.array(st["K_d"])
+        diff = np.abs(r.gains.K_d - table)
+        bad = [(int(i), int(j)) for i, j in zip(*np.nonzero(diff > TABLE_TOL))]
+        reasons = "; ".join(f"entry ({i + 1},{j + 1}): report {table[i, j]:.2f}, model {r.gains.K_d[i, j]:.4f}"
+                            for i, j in bad)
+        out.append(_check(f"zeta = {st['zeta']}: K_d table (2 decimals)", r.gains.K_d, table, not bad,
+                          reasons + " (SPEC erratum 1: a typo; the zeta = 0.2 and 1.8 tables scale to 3.82)"))
+    metric = lambda r: analysis.joint_step_response(r.trajectory, r.scenario.q0, r.gains.q_d)  # noqa: E731
+    out += _classify(runs, metric, {"oscillatory": ("underdamped",), "over": ("overdamped",)})
+    return out
+
+
+def task_8(runs, ctx):
+    out = []
+    for r in runs:
+        tr, st = r.trajectory, _stated(r)
+        jac = ctx.model(r).jacobian(tr.q[-1])
+        det = float(np.linalg.det(jac))
+        finite = bool(np.all(np.isfinite(tr.q)) and np.all(np.isfinite(tr.tau)))
+        err = float(np.linalg.norm(tr.pose[-1, :2] - r.gains.x_d))
+        reach = float(sum(link.length for link in r.scenario.robot.links))
+        if np.linalg.norm(r.gains.x_d) < reach:
+            out.append(_check(f"{r.scenario.name}: final TCP error (m)", err, 0.0, err < FINAL_POSITION_TOL_M,
+                              f"TCP {err:.3g} m from x_d"))
+        else:
+            dist = float(np.linalg.norm(tr.pose[-1, :2]))
+            out.append(_check(f"{r.scenario.name}: no NaN; TCP distance from the base at rest (m)",
+                              {"finite": finite, "tcp_distance": dist, "final_m_exact": tr.manipulability[-1]},
+                              "no instability", finite,
+                              "the run produced non-finite values",
+                              f"the arm stretches towards x_d and stops at the reach {reach:.3g} m, at the "
+                              f"singularity (m = {tr.manipulability[-1]:.2g}): there J^T maps the remaining "
+                              "radial spring force K (x_d - x) to zero torque, so nothing blows up; J^T-based "
+                              "impedance never inverts J"))
+        stated_det = st["det_jacobian"]
+        out.append(_check(f"{r.scenario.name}: det J (3x3, rows x y phi) at rest", det, stated_det,
+                          abs(det - stated_det) < 5e-4,
+                          f"ours {det:.4f}: the redundant arm ends on a different point of its self-motion "
+                          "manifold (the final posture depends on the transient, friction and integration)"
+                          + ("; the report's own printed matrix has det -0.0786 (SPEC erratum 2)"
+                             if abs(stated_det + 0.0153) < 1e-9 else "")))
+    return out
+
+
+def task_9(runs, ctx):
+    metric = lambda r: analysis.tcp_step_response(r.trajectory, r.gains.x_d)  # noqa: E731
+    return _classify(runs, metric, {"oscillatory": ("oscillatory",), "over": ("overdamped",)})
+
+
+def task_10(runs, ctx):
+    out = []
+    wall, free = _by_suffix(runs, "_observer_wall"), _by_suffix(runs, "_observer_no_wall")
+    tw, tf = wall.trajectory, free.trajectory
+    st = _stated(wall)
+    x_ss = float(tw.pose[tw.t >= tw.t[-1] - 1.0, 0].mean())
+    out.append(_check("x_steady with the wall (m, mean of the last 1 s)", x_ss, st["x_steady"],
+                      abs(x_ss - st["x_steady"]) < FINAL_POSITION_TOL_M, f"x settles at {x_ss:.4f}"))
+    t_c = analysis.contact_time(tw)
+    out.append(_check("contact time (s)", t_c, st["contact_time"], t_c is not None and abs(t_c - st["contact_time"]) < 0.05,
+                      "the report's controller gains for Task 10 are unstated; with Task 9's critically damped "
+                      "set the TCP reaches the wall sooner"))
+    pen = float(tw.penetration.max())
+    out.append(_check("largest penetration behind the wall (m)", pen, f"< {PENETRATION_BOUND_M} (our bound)",
+                      pen < PENETRATION_BOUND_M, f"penetration {pen:.3g} m exceeds the bound"))
+    before = np.abs(tw.tau_hat[tw.t < t_c]).max() if t_c else 0.0
+    after = np.abs(tw.tau_hat[(tw.t >= t_c) & (tw.t < t_c + 0.5)]).max() if t_c else 0.0
+    out.append(_check("observer |tau_hat| before contact vs within 0.5 s after it (N m)", [before, after],
+                      "spike at contact", after > 3.0 * before, "no clear jump at contact"))
+    lag = analysis.observer_lag_error(tw, wall.gains.K_I, wall.scenario.dt)
+    out.append(_check("estimate vs first-order lag 1/K_I of the true external torque: max error (N m, rel. to peak)",
+                      [lag["max_error_nm"], lag["relative_error"]], "first-order lag (Problem 2.4.5)",
+                      lag["relative_error"] < 0.02, "the estimate departs from the ideal lag"))
+    x_free = float(tf.pose[tf.t >= tf.t[-1] - 1.0, 0].mean())
+    out.append(_check("x_steady without the wall (m)", x_free, _stated(free)["x_steady"],
+                      abs(x_free - _stated(free)["x_steady"]) < FINAL_POSITION_TOL_M, f"x settles at {x_free:.4f}"))
+    ratio = float(np.abs(tf.tau_hat).max() / np.abs(tw.tau_hat).max())
+    out.append(_check("peak |tau_hat| without wall / with wall", ratio, _stated(free)["ratio_to_wall_run"],
+                      ratio <= _stated(free)["ratio_to_wall_run"],
+                      f"ratio {ratio:.2g}: without the wall the estimate is the joint friction -D dq "
+                      "(1 N m s/rad, not in the observer's model); it decays to zero as the arm stops"))
+    return out
+
+
+def _noise_numbers(run: Run) -> dict:
+    tr = run.trajectory
+    lag = analysis.observer_lag_error(tr, run.gains.K_I, run.scenario.dt)
+    return {"K_I": float(run.gains.K_I[0, 0]), "estimate_noise_rms_nm": lag["noise_rms_nm"],
+            "detection_delay_s": analysis.detection_delay(tr, DETECTION_FRACTION),
+            "ideal_delay_s": float(np.log(1.0 / (1.0 - DETECTION_FRACTION)) / run.gains.K_I[0, 0])}
+
+
+def task_11(runs, ctx):
+    out = []
+    for r in runs:
+        noisy = _noise_numbers(r)
+        clean = ctx.runs.get("task10_observer_wall")
+        clean_rms = _noise_numbers(clean)["estimate_noise_rms_nm"] if clean else None
+        out.append(_check("estimate noise rms (N m): with noise vs Task 10 without",
+                          [noisy["estimate_noise_rms_nm"], clean_rms], "the estimate becomes noisy",
+                          clean_rms is not None and noisy["estimate_noise_rms_nm"] > 5 * clean_rms,
+                          "noise barely shows in the estimate"))
+    return out
+
+
+def task_12(runs, ctx):
+    nums = sorted((_noise_numbers(r) for r in runs), key=lambda d: d["K_I"])
+    rms = [d["estimate_noise_rms_nm"] for d in nums]
+    delay = [d["detection_delay_s"] for d in nums]
+    ok_rms = all(a < b for a, b in zip(rms, rms[1:]))
+    ok_delay = None not in delay and all(a > b for a, b in zip(delay, delay[1:]))
+    return [
+        _check("per K_I (ascending): estimate noise rms (N m)", {d["K_I"]: d["estimate_noise_rms_nm"] for d in nums},
+               "low gain smooth, high gain noisy", ok_rms, "noise rms does not grow with K_I"),
+        _check(f"per K_I: detection delay to {DETECTION_FRACTION:.0%} of the contact torque (s) (ideal ln2/K_I)",
+               {d["K_I"]: [d["detection_delay_s"], d["ideal_delay_s"]] for d in nums},
+               "low gain slow, high gain fast", ok_delay, "delay does not shrink with K_I"),
+    ]
+
+
+def task_16(runs, ctx):
+    out = []
+    base = _by_suffix(runs, "without_nullspace_damping")
+    model = ctx.model(base)
+    settle = {}
+    for r in runs:
+        speed = analysis.self_motion_speed(r.trajectory, model)
+        settle[r.scenario.name] = analysis.last_time_above(r.trajectory.t, speed, SELF_MOTION_SPEED)
+    for name in ("_with_nullspace_damping", "_with_static_nullspace_damping"):
+        r = _by_suffix(runs, name)
+        acc = float(analysis.nullspace_tcp_acceleration(r.trajectory, model).max())
+        diff = float(np.linalg.norm(r.trajectory.pose[:, :2] - base.trajectory.pose[:, :2], axis=1).max())
+        t_diff = float(r.trajectory.t[np.linalg.norm(r.trajectory.pose[:, :2] - base.trajectory.pose[:, :2],
+                                                     axis=1).argmax()])
+        out.append(_check(f"{name}: self-motion settles (|dq| in ker J < {SELF_MOTION_SPEED} rad/s) at t (s), "
+                          "vs without", [settle[r.scenario.name], settle[base.scenario.name]],
+                          "converges faster", settle[r.scenario.name] < settle[base.scenario.name],
+                          "the nullspace motion does not settle sooner"))
+        dynamic = "static" not in name
+        out.append(_check(f"{name}: max |J M^-1 (tau - tau_impedance)| over every step (m/s^2)", acc,
+                          "no TCP interference" if dynamic else "(static projector: interferes)",
+                          acc < 1e-10 if dynamic else acc > 1e-6,
+                          "the nullspace torque accelerates the TCP" if dynamic else "static projector shows no interference"))
+        out.append(_check(f"{name}: largest TCP path difference to the run without (m, at t s)", [diff, t_diff],
+                          "TCP unaffected", diff < 1e-3,
+                          "N tau_0 adds no TCP acceleration at any instant, but it changes dq within ker J; the "
+                          "dq-dependent Coriolis/centripetal terms and the plant's joint friction then move the TCP "
+                          "differently during the 1.6 m transient (velocity coupling)"))
+    return out
+
+
+def task_17(runs, ctx):
+    out = []
+    without, with_ = _by_suffix(runs, "without_singularity_avoidance"), _by_suffix(runs, "_with_singularity_avoidance")
+    threshold = with_.gains.m_threshold
+    m_without, m_with = float(without.trajectory.manipulability.min()), float(with_.trajectory.manipulability.min())
+    out.append(_check("min exact m without avoidance vs threshold", [m_without, threshold], "crosses the threshold",
+                      m_without < threshold, "the run without avoidance never gets near the singularity"))
+    out.append(_check(f"min exact m with avoidance (bound {AVOIDANCE_M_BOUND})", m_with, "keeps away from the singularity",
+                      m_with > AVOIDANCE_M_BOUND, f"m drops to {m_with:.3g}"))
+    peak = [float(np.abs(without.trajectory.tau).max()), float(np.abs(with_.trajectory.tau).max())]
+    out.append(_check("peak |tau| (N m) without / with", peak, "-", all(np.isfinite(peak)), "non-finite torque"))
+    return out
+
+
+TASKS = {2: task_2, 3: task_3, 4: task_4, 5: task_5, 6: task_6, 7: task_7, 8: task_8, 9: task_9,
+         10: task_10, 11: task_11, 12: task_12, 16: task_16, 17: task_17}
+
+
+class Context:
+    """What a task's verdict may look at beyond its own runs."""
+
+    def __init__(self, runs: dict[str, Run], model_for):
+        self.runs = runs
+        self._model_for = model_for
+
+    def model(self, run: Run):
+        return self._model_for(run.scenario.robot)
+
+
+def summarize(task: int, runs: list[Run], ctx: Context) -> TaskSummary:
+    summary = TaskSummary(task=task)
+    for r in runs:
+        rep = r.scenario.report
+        summary.runs.append({"scenario": r.scenario.name, "title": r.scenario.title,
+                             "report_figure": rep.get("figure"), "claim": rep.get("claim"),
+                             "stated": _plain(rep.get("stated", {})), "loop_seconds": _plain(r.wall_seconds),
+                             "steps": r.scenario.n_steps, "dt": r.scenario.dt})
+    fn = TASKS.get(task)
+    if fn is not None:
+        summary.checks = fn(runs, ctx)
+    return summary

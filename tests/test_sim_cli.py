@@ -1,0 +1,127 @@
+"""Command line and outputs: `python -m sim run` and `python -m sim report`."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sim.native import SimulationError
+from sim.report import make_report
+from sim.scenario import load_scenario
+from sim.trajectory import read_csv
+from sim_helpers import ROOT, SCENARIOS, inline_scenario, run, scenario_data
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "task10"
+    proc = subprocess.run([sys.executable, "-m", "sim", "run", str(SCENARIOS / "task10_observer_wall.yaml"),
+                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    return out, proc
+
+
+def test_run_writes_trajectory_csv_with_t_q_dq_first_and_the_figure(cli_run):
+    out, _ = cli_run
+    cols = read_csv(out / "trajectory.csv")
+    header = list(cols)
+    assert header[:7] == ["t", "q1", "q2", "q3", "dq1", "dq2", "dq3"], header[:7]
+    for name in ("tau1", "x", "y", "phi", "dx", "dy", "tau_hat1", "tau_ext1", "penetration", "manipulability"):
+        assert name in header, f"column {name} missing from {header}"
+    assert (out / "figure.png").read_bytes()[:8] == PNG_MAGIC, "figure.png is not a PNG"
+
+
+def test_csv_rows_are_the_simulated_states_every_output_step(cli_run):
+    out, _ = cli_run
+    cols = read_csv(out / "trajectory.csv")
+    r = run("task10_observer_wall")
+    kept = r.trajectory.every(r.scenario.output_every)
+    assert cols["t"].size == 1001 and np.allclose(cols["t"], kept.t, atol=1e-12), cols["t"][:3]
+    for i in range(3):
+        assert np.allclose(cols[f"q{i + 1}"], kept.q[:, i], rtol=1e-9, atol=1e-12), f"q{i + 1} differs"
+        assert np.allclose(cols[f"tau_hat{i + 1}"], kept.tau_hat[:, i], rtol=1e-9, atol=1e-9), f"tau_hat{i + 1}"
+    assert np.allclose(cols["x"], kept.pose[:, 0], rtol=1e-9, atol=1e-12)
+
+
+def test_run_prints_one_summary_line(cli_run):
+    _, proc = cli_run
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("task10_observer_wall: 10000 steps in"), proc.stdout
+
+
+def test_a_diverging_run_reports_one_line_and_writes_nothing(tmp_path):
+    data = scenario_data("task05_pd_overdamped") | {"dt": 0.001}
+    bad = tmp_path / "diverges.yaml"
+    import yaml
+    data["robot"] = str(ROOT / "robots" / "planar3.yaml")
+    bad.write_text(yaml.safe_dump(data), encoding="utf-8")
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "sim", "run", str(bad), "--out", str(out)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 2, proc.returncode
+    assert proc.stderr.strip().startswith("error: t=0.0") and "non-finite" in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert not out.exists(), "output written for a failed run"
+
+
+@pytest.fixture(scope="module")
+def small_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "report"
+    names = ["task04_gravity_compensation", "task10_observer_wall", "task10_observer_no_wall"]
+    lines: list[str] = []
+    summary = make_report(out, [load_scenario(SCENARIOS / f"{n}.yaml") for n in names], log=lines.append, workers=1)
+    return out, summary, lines
+
+
+def test_report_writes_summary_with_ours_the_reports_value_and_a_verdict(small_report):
+    out, summary, _ = small_report
+    on_disk = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert [t["task"] for t in on_disk["tasks"]] == [4, 10], on_disk["tasks"]
+    for task in on_disk["tasks"]:
+        assert task["verdict"] in ("matches", "differs") and task["checks"], task
+        for check in task["checks"]:
+            assert {"what", "ours", "report", "verdict", "reason"} <= set(check), check
+            if check["verdict"] == "differs":
+                assert check["reason"], f"a 'differs' without a reason: {check}"
+    t10 = next(t for t in on_disk["tasks"] if t["task"] == 10)
+    contact = next(c for c in t10["checks"] if c["what"] == "contact time (s)")
+    assert contact["report"] == 2.47047 and isinstance(contact["ours"], float), contact
+
+
+def test_report_page_shows_each_runs_figure_beside_the_reports_claim(small_report):
+    out, _, _ = small_report
+    page = (out / "index.html").read_text(encoding="utf-8")
+    for name in ("task04_gravity_compensation", "task10_observer_wall", "task10_observer_no_wall"):
+        assert f"src='{name}/figure.png'" in page, f"{name} figure not on the page"
+        assert (out / name / "figure.png").read_bytes()[:8] == PNG_MAGIC
+        assert (out / name / "trajectory.csv").exists()
+    claim = load_scenario(SCENARIOS / "task10_observer_wall.yaml").report["claim"]
+    assert claim.replace('"', "&quot;")[:60] in page, "the report's claim is not on the page"
+
+
+def test_report_prints_progress_per_task(small_report):
+    _, _, lines = small_report
+    progress = [line for line in lines if line.startswith("[")]
+    assert len(progress) == 3 and "task10_observer_wall" in progress[1], progress
+    assert any(line.startswith("task 10: ") for line in lines), lines
+
+
+def test_a_failing_report_leaves_the_previous_report_untouched(small_report):
+    out, _, _ = small_report
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    data = scenario_data("task05_pd_overdamped") | {"dt": 0.001}
+    diverging = inline_scenario(data, "task05_pd_overdamped")
+    with pytest.raises(SimulationError):
+        make_report(out, [load_scenario(SCENARIOS / "task04_gravity_compensation.yaml"), diverging],
+                    log=lambda _: None, workers=1)
+    after = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    assert after == before, "the previous report changed"
+    leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(".report")]
+    assert not leftovers, f"staging directories left behind: {leftovers}"
