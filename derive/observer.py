@@ -29,6 +29,14 @@ def observer_rate(k_i, p_dot, integrand) -> sp.Matrix:
 
 
 def observer_step(sigma, tau_hat, p, c, g, dq, tau, k_i, dt):
-    """One discrete step; returns (sigma_next, tau_hat_next)."""
+    """One discrete step; returns (sigma_next, tau_hat_next).
+
+    Call it after the plant step: q, dq measured at t_k and tau the torque held
+    over [t_k-1, t_k], so that sigma_next (the integral up to t_k) pairs with
+    p(q_k, dq_k). Called before the step with the torque about to be applied,
+    every jump of tau shows up in tau_hat as a spurious K_I dt (jump), decaying
+    at rate K_I (tests/test_derivation_report_equations.py simulates the
+    convention above).
+    """
     sigma_next = sigma + dt * observer_integrand(c, g, dq, tau, tau_hat)
     return sigma_next, k_i * (p - sigma_next)

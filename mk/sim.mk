@@ -36,7 +36,8 @@ $(SIM_BUILD)/%/model.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) |
 	@mkdir -p $(dir $@)
 	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
 
-$(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+$(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h $(SIM_GEN_DIR)/%.h \
+                               $(SIM_GEN_STAMP) | generate
 	@mkdir -p $(dir $@)
 	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
 

@@ -16,6 +16,7 @@ from .scenario import ScenarioError
 
 
 def _run(args) -> int:
+    from .files import atomic_path
     from .plots import save_figure
     from .run import simulate
     from .scenario import load_scenario
@@ -26,8 +27,10 @@ def _run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     kept = result.trajectory.every(scenario.output_every)
-    write_csv(kept, out / "trajectory.csv")
-    save_figure(scenario, result.gains, kept, out / "figure.png")
+    # Both files are staged and renamed only once both are written.
+    with atomic_path(out / "trajectory.csv") as csv_tmp, atomic_path(out / "figure.png") as png_tmp:
+        write_csv(kept, csv_tmp)
+        save_figure(scenario, result.gains, kept, png_tmp)
     print(f"{scenario.name}: {scenario.n_steps} steps in {result.wall_seconds * 1e3:.1f} ms; "
           f"wrote {out / 'trajectory.csv'} ({kept.t.size} rows), {out / 'figure.png'}")
     return 0
@@ -56,6 +59,9 @@ def main(argv=None) -> int:
         return args.func(args)
     except (ScenarioError, SimulationError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:                   # e.g. an output path that is a file or not writable
+        print(f"error: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
 
 

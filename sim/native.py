@@ -66,13 +66,20 @@ def _contiguous(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | None = None) -> dict[str, np.ndarray]:
+def allocate_record(n: int, n_steps: int) -> dict[str, np.ndarray]:
+    return {name: np.empty((n_steps + 1, n if cols == "n" else cols)) for name, cols in RECORD_FIELDS.items()}
+
+
+def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | None = None,
+        record: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
     """Run the C loop, then derive the output columns; config maps sim_config
     field names to values (arrays or scalars).
 
     Returns the record arrays, each (n_steps + 1, columns); timings (if given)
     gets the seconds of the loop ("loop") and of the derivation ("outputs").
-    Raises SimulationError with the loop's one-line message on failure.
+    `record` may pass preallocated arrays (allocate_record), e.g. to time the
+    loop without first-touch page faults. Raises SimulationError with the
+    loop's one-line message on failure.
     """
     native = load(robot_name)
     ffi, n = native.ffi, native.dof
@@ -94,8 +101,11 @@ def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | No
         else:
             setattr(cfg, key, value)
     cfg.n_steps = n_steps
-    rows_total = n_steps + 1
-    record = {name: np.empty((rows_total, n if cols == "n" else cols)) for name, cols in RECORD_FIELDS.items()}
+    if record is None:
+        record = allocate_record(n, n_steps)
+    for name, arr in record.items():
+        if arr.shape[0] != n_steps + 1 or not arr.flags.c_contiguous or arr.dtype != np.float64:
+            raise ValueError(f"record[{name!r}]: expected C-contiguous float64 with {n_steps + 1} rows")
     rec = ffi.new("sim_record *")
     for name, arr in record.items():
         setattr(rec, name, ffi.from_buffer("double[]", arr))

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .gains import ResolvedGains  # noqa: E402
-from .scenario import CARTESIAN_CONTROLLERS, JOINT_TARGET_CONTROLLERS, Scenario  # noqa: E402
+from .scenario import CARTESIAN_CONTROLLERS, Scenario  # noqa: E402
 from .files import atomic_path  # noqa: E402
 from .trajectory import Trajectory  # noqa: E402
 
@@ -41,7 +41,7 @@ def default_panels(scenario: Scenario) -> tuple[str, ...]:
 def _joints(ax, tr, sc, gains):
     for i in range(tr.dof):
         line, = ax.plot(tr.t, np.degrees(tr.q[:, i]), label=f"q{i + 1}")
-        if sc.controller.type in JOINT_TARGET_CONTROLLERS:
+        if gains.q_d is not None:      # joint target; for a Cartesian law the q_d behind x_d = FK(q_d)
             ax.axhline(np.degrees(gains.q_d[i]), color=line.get_color(), ls="--", lw=0.8)
     ax.set_ylabel("joint angle (deg)")
 
@@ -76,6 +76,14 @@ def _observer(ax, tr, sc, gains):
     hit = np.nonzero(tr.penetration > 0)[0]
     if hit.size:
         ax.axvline(tr.t[hit[0]], color="k", ls=":", lw=1.0, label=f"contact {tr.t[hit[0]]:.3f} s")
+    # The impact spike of the true torque (a few ms) would flatten everything else: clip it.
+    lo = min(tr.tau_hat.min(), np.percentile(tr.tau_ext, 0.5))
+    hi = max(tr.tau_hat.max(), np.percentile(tr.tau_ext, 99.5))
+    pad = 0.15 * max(hi - lo, 1e-3)
+    ax.set_ylim(lo - pad, hi + pad)
+    peak = np.abs(tr.tau_ext).max()
+    if peak > max(abs(lo), abs(hi)) + pad:
+        ax.text(0.01, 0.03, f"true torque peaks at {peak:.3g} N m (clipped)", transform=ax.transAxes, fontsize=7)
     ax.set_ylabel("external torque (N m)")
 
 
@@ -97,8 +105,8 @@ def _tcp_path(ax, tr, sc, gains):
     ax.plot(tr.pose[-1, 0], tr.pose[-1, 1], "s", color="k", label="end")
     if gains.x_d is not None:
         ax.plot(*gains.x_d, "x", color="r", ms=9, label="x_d")
-    ax.add_patch(plt.Circle((0, 0), float(sum(link.length for link in sc.robot.links)), fill=False, ls=":",
-                            color="0.6", label="reach"))
+    reach = float(sum(link.length for link in sc.robot.links))
+    ax.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="0.6", label="reach"))
     if sc.wall is not None:
         w = sc.wall
         tangent = np.array([-w.normal[1], w.normal[0]])
@@ -107,8 +115,9 @@ def _tcp_path(ax, tr, sc, gains):
         behind = np.array([ends[0], ends[1], ends[1] - 0.05 * w.normal, ends[0] - 0.05 * w.normal])
         ax.fill(behind[:, 0], behind[:, 1], color="saddlebrown", alpha=0.3)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_xlim(-1.1, 1.1)
-    ax.set_ylim(-1.1, 1.1)
+    span = 1.1 * max(reach, float(np.abs(gains.x_d).max()) if gains.x_d is not None else 0.0)
+    ax.set_xlim(-span, span)
+    ax.set_ylim(-span, span)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
 
@@ -126,7 +135,10 @@ def figure(scenario: Scenario, gains: ResolvedGains, tr: Trajectory):
             TIME_PANELS[panel](ax, tr, scenario, gains)
             time_axes.append(ax)
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7, loc="upper right", ncol=2)
+        if panel == "tcp_path":
+            ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+        else:
+            ax.legend(fontsize=7, loc="upper right", ncol=2)
     for ax in time_axes:
         ax.set_xlim(tr.t[0], tr.t[-1])
     if time_axes:

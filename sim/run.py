@@ -53,12 +53,19 @@ def loop_config(scenario: Scenario, gains: ResolvedGains, noise: dict) -> dict:
 
 
 def simulate(scenario: Scenario) -> Run:
-    """Run the whole scenario in one C call. Raises native.SimulationError on failure."""
-    model = generated_model(scenario.robot)
+    """Run the whole scenario in one C call. Raises native.SimulationError on
+    failure, one line starting with the scenario's path."""
+    try:
+        model = generated_model(scenario.robot)
+    except native.SimulationError as exc:
+        raise native.SimulationError(f"{scenario.path}: robot: {exc}") from None
     gains = resolve(scenario, model)
     noise = measurement_noise(scenario.noise, scenario.dof, scenario.n_steps, scenario.dt)
     cfg = loop_config(scenario, gains, noise)
     timings: dict = {}
-    record = native.run(scenario.robot.name, cfg, scenario.q0, scenario.dq0, scenario.n_steps, timings)
+    try:
+        record = native.run(scenario.robot.name, cfg, scenario.q0, scenario.dq0, scenario.n_steps, timings)
+    except native.SimulationError as exc:
+        raise native.SimulationError(f"{scenario.path}: {exc}") from None
     return Run(scenario=scenario, gains=gains, trajectory=from_record(record, scenario.dt),
                wall_seconds=timings["loop"], outputs_seconds=timings["outputs"])

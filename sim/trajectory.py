@@ -98,7 +98,7 @@ def write_csv(trajectory: Trajectory, path: Path) -> None:
     """Header row of column names, then one row per kept step; SI units, radians."""
     cols = trajectory.columns()
     header = ",".join(name for name, _ in cols)
-    data = np.column_stack([c for _, c in cols])
+    data = np.column_stack([c for _, c in cols]) + 0.0      # + 0.0 turns -0.0 into 0.0
 
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
         fh.write(header + "\n")

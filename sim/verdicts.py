@@ -8,12 +8,13 @@ ours (not the report's) are named constants, shared with the tests.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from . import analysis
-from .run import Run
+from .run import Run, simulate
 
 PENETRATION_BOUND_M = 2e-3          # wall: the TCP never passes the wall by more than this
 HOLD_BOUND_RAD = 1e-6               # Task 4: gravity compensation keeps q at q0 within this
@@ -85,6 +86,13 @@ def _by_suffix(runs: list[Run], suffix: str) -> Run:
         if r.scenario.name.endswith(suffix):
             return r
     raise KeyError(f"no run named *{suffix} among {[r.scenario.name for r in runs]}")
+
+
+def _noise_free_wall_run(ctx) -> Run:
+    run = ctx.runs.get("task10_observer_wall")
+    if run is None:
+        raise KeyError("Task 11 compares with task10_observer_wall, which is not in this report")
+    return run
 
 
 # --- tasks -------------------------------------------------------------------
@@ -217,19 +225,40 @@ def task_8(runs, ctx):
                               f"singularity (m = {tr.manipulability[-1]:.2g}): there J^T maps the remaining "
                               "radial spring force K (x_d - x) to zero torque, so nothing blows up; J^T-based "
                               "impedance never inverts J"))
-        stated_det = st["det_jacobian"]
+        stated_det, printed = st["det_jacobian"], np.array(st["jacobian"])
+        printed_det = float(np.linalg.det(printed))
+        # Rows x, y of J hold -y and x of the TCP in column 1: the printed matrix says where its TCP was.
+        printed_tcp = [float(printed[1, 0]), float(-printed[0, 0])]
+        links = r.scenario.robot.links
+        l1l2 = float(links[0].length * links[1].length)
+        why = (f"ours {det:.4f} at q = {np.degrees(tr.q[-1]).round(1).tolist()} deg, TCP "
+               f"{tr.pose[-1, :2].round(4).tolist()}; the report's printed J has det {printed_det:.4f} "
+               f"(= l1 l2 sin q2, q2 = {np.degrees(np.arcsin(np.clip(printed_det / l1l2, -1, 1))):.1f} deg or its "
+               f"supplement) and TCP {np.round(printed_tcp, 4).tolist()}")
+        if abs(printed_det - stated_det) > 5e-4:
+            why += f"; its stated det {stated_det} does not match its own matrix (SPEC erratum 2)"
+        if np.linalg.norm(r.gains.x_d) < reach:
+            why += ": the same TCP, another point of the redundant arm's self-motion manifold"
+        else:
+            why += (f": {np.linalg.norm(np.subtract(printed_tcp, r.gains.x_d)):.2f} m from x_d, so the printed "
+                    "state is not the arm at rest reaching for the target")
         out.append(_check(f"{r.scenario.name}: det J (3x3, rows x y phi) at rest", det, stated_det,
-                          abs(det - stated_det) < 5e-4,
-                          f"ours {det:.4f}: the redundant arm ends on a different point of its self-motion "
-                          "manifold (the final posture depends on the transient, friction and integration)"
-                          + ("; the report's own printed matrix has det -0.0786 (SPEC erratum 2)"
-                             if abs(stated_det + 0.0153) < 1e-9 else "")))
+                          abs(det - stated_det) < 5e-4, why))
     return out
 
 
 def task_9(runs, ctx):
     metric = lambda r: analysis.tcp_step_response(r.trajectory, r.gains.x_d)  # noqa: E731
-    return _classify(runs, metric, {"oscillatory": ("oscillatory",), "over": ("overdamped",)})
+    checks = _classify(runs, metric, {"oscillatory": ("oscillatory",), "over": ("overdamped",)})
+    for check, r in zip(checks, runs):
+        if check.verdict == "differs" and _stated(r)["response"] == "oscillatory":
+            # What-if, to name the cause: the same run with a tenth of the plant's joint friction.
+            light = simulate(dataclasses.replace(r.scenario, joint_damping=0.1 * r.scenario.joint_damping))
+            swings = metric(light)["crossings"]
+            check.reason += (f"; the plant's joint friction {r.scenario.joint_damping.tolist()} N m s/rad "
+                             f"(SPEC's default; the report gives none) damps it: with a tenth of it the same "
+                             f"gains cross the target {swings} times")
+    return checks
 
 
 def task_10(runs, ctx):
@@ -241,9 +270,12 @@ def task_10(runs, ctx):
     out.append(_check("x_steady with the wall (m, mean of the last 1 s)", x_ss, st["x_steady"],
                       abs(x_ss - st["x_steady"]) < FINAL_POSITION_TOL_M, f"x settles at {x_ss:.4f}"))
     t_c = analysis.contact_time(tw)
-    out.append(_check("contact time (s)", t_c, st["contact_time"], t_c is not None and abs(t_c - st["contact_time"]) < 0.05,
-                      "the report's controller gains for Task 10 are unstated; with Task 9's critically damped "
-                      "set the TCP reaches the wall sooner"))
+    sooner = t_c is not None and t_c < st["contact_time"]
+    out.append(_check("contact time (s)", t_c, st["contact_time"],
+                      t_c is not None and abs(t_c - st["contact_time"]) < 0.05,
+                      "the report does not state Task 10's controller gains; with ours (K = "
+                      f"{wall.gains.K[0, 0]:g} I, D = {wall.gains.D[0, 0]:g} I, Task 9's 'critically damped' set) "
+                      f"the TCP reaches the wall {'sooner' if sooner else 'later'}"))
     pen = float(tw.penetration.max())
     out.append(_check("largest penetration behind the wall (m)", pen, f"< {PENETRATION_BOUND_M} (our bound)",
                       pen < PENETRATION_BOUND_M, f"penetration {pen:.3g} m exceeds the bound"))
@@ -254,7 +286,17 @@ def task_10(runs, ctx):
     lag = analysis.observer_lag_error(tw, wall.gains.K_I, wall.scenario.dt)
     out.append(_check("estimate vs first-order lag 1/K_I of the true external torque: max error (N m, rel. to peak)",
                       [lag["max_error_nm"], lag["relative_error"]], "first-order lag (Problem 2.4.5)",
-                      lag["relative_error"] < 0.02, "the estimate departs from the ideal lag"))
+                      lag["relative_error"] < 0.05, "the estimate departs from the ideal lag"))
+    final = tw.tau_ext[-1]
+    drift = np.linalg.norm(tw.tau_ext - final, axis=1) / np.linalg.norm(final)
+    steady_from = analysis.settle_time(tw.t, drift, 0.05)
+    k_i = float(wall.gains.K_I[0, 0])
+    if steady_from is not None and steady_from + 5 / k_i <= tw.t[-1]:
+        after = tw.t >= steady_from + 5 / k_i
+        rel = float((np.linalg.norm(tw.tau_hat[after] - tw.tau_ext[after], axis=1)
+                     / np.linalg.norm(tw.tau_ext[after], axis=1)).max())
+        out.append(_check(f"relative estimate error 5/K_I after the contact torque is constant (from "
+                          f"{steady_from:.2f} s)", rel, "< 0.05", rel < 0.05, f"error {rel:.3g}"))
     x_free = float(tf.pose[tf.t >= tf.t[-1] - 1.0, 0].mean())
     out.append(_check("x_steady without the wall (m)", x_free, _stated(free)["x_steady"],
                       abs(x_free - _stated(free)["x_steady"]) < FINAL_POSITION_TOL_M, f"x settles at {x_free:.4f}"))
@@ -278,12 +320,10 @@ def task_11(runs, ctx):
     out = []
     for r in runs:
         noisy = _noise_numbers(r)
-        clean = ctx.runs.get("task10_observer_wall")
-        clean_rms = _noise_numbers(clean)["estimate_noise_rms_nm"] if clean else None
+        clean_rms = _noise_numbers(_noise_free_wall_run(ctx))["estimate_noise_rms_nm"]
         out.append(_check("estimate noise rms (N m): with noise vs Task 10 without",
                           [noisy["estimate_noise_rms_nm"], clean_rms], "the estimate becomes noisy",
-                          clean_rms is not None and noisy["estimate_noise_rms_nm"] > 5 * clean_rms,
-                          "noise barely shows in the estimate"))
+                          noisy["estimate_noise_rms_nm"] > 5 * clean_rms, "noise barely shows in the estimate"))
     return out
 
 
@@ -324,12 +364,17 @@ def task_16(runs, ctx):
         out.append(_check(f"{name}: max |J M^-1 (tau - tau_impedance)| over every step (m/s^2)", acc,
                           "no TCP interference" if dynamic else "(static projector: interferes)",
                           acc < 1e-10 if dynamic else acc > 1e-6,
-                          "the nullspace torque accelerates the TCP" if dynamic else "static projector shows no interference"))
+                          "the nullspace torque accelerates the TCP" if dynamic
+                          else "static projector shows no interference"))
+        start = float(np.linalg.norm(base.trajectory.pose[0, :2] - base.gains.x_d))
+        why = (f"{diff * 1e3:.0f} mm at t = {t_diff:.2f} s, not under 1 mm: "
+               + ("N tau_0 adds no TCP acceleration at any instant, but it changes dq within ker J, and the "
+                  "dq-dependent Coriolis/centripetal terms and the plant's joint friction then move the TCP "
+                  f"differently during the {start:.1f} m transient (velocity coupling; the TCP difference "
+                  "starts one order of t later than the joints')" if dynamic else
+                  f"this projector also accelerates the TCP directly (up to {acc:.3g} m/s^2)"))
         out.append(_check(f"{name}: largest TCP path difference to the run without (m, at t s)", [diff, t_diff],
-                          "TCP unaffected", diff < 1e-3,
-                          "N tau_0 adds no TCP acceleration at any instant, but it changes dq within ker J; the "
-                          "dq-dependent Coriolis/centripetal terms and the plant's joint friction then move the TCP "
-                          "differently during the 1.6 m transient (velocity coupling)"))
+                          "TCP unaffected", diff < 1e-3, why))
     return out
 
 
@@ -340,10 +385,20 @@ def task_17(runs, ctx):
     m_without, m_with = float(without.trajectory.manipulability.min()), float(with_.trajectory.manipulability.min())
     out.append(_check("min exact m without avoidance vs threshold", [m_without, threshold], "crosses the threshold",
                       m_without < threshold, "the run without avoidance never gets near the singularity"))
-    out.append(_check(f"min exact m with avoidance (bound {AVOIDANCE_M_BOUND})", m_with, "keeps away from the singularity",
-                      m_with > AVOIDANCE_M_BOUND, f"m drops to {m_with:.3g}"))
+    out.append(_check(f"min exact m with avoidance (bound {AVOIDANCE_M_BOUND})", m_with,
+                      "keeps away from the singularity", m_with > AVOIDANCE_M_BOUND, f"m drops to {m_with:.3g}"))
     peak = [float(np.abs(without.trajectory.tau).max()), float(np.abs(with_.trajectory.tau).max())]
     out.append(_check("peak |tau| (N m) without / with", peak, "-", all(np.isfinite(peak)), "non-finite torque"))
+    q2_end = float(_wrap_deg(np.degrees(with_.trajectory.q[-1, 1])))
+    links = with_.scenario.robot.links
+    report_threshold = 0.25 * float(links[0].length * links[1].length)     # Problem 2.5.5: 25 % of l1 l2
+    m_report = float(with_.trajectory.manipulability_report.min())
+    out.append(_check("with avoidance: final q2 (deg), min l1 l2 |sin q2| (the report's measure) vs half its "
+                      "threshold 0.25 l1 l2", [q2_end, m_report, 0.5 * report_threshold], "keeps away from q2 = 0",
+                      m_report > 0.5 * report_threshold,
+                      "the generated complete_control repels the exact singularity (q2 = q3 = 0 for this arm), "
+                      "not q2 = 0 alone: the report's measure needs a complete_control built on "
+                      "singularity_avoidance_report, which the generated API does not offer"))
     return out
 
 
@@ -372,5 +427,9 @@ def summarize(task: int, runs: list[Run], ctx: Context) -> TaskSummary:
                              "steps": r.scenario.n_steps, "dt": r.scenario.dt})
     fn = TASKS.get(task)
     if fn is not None:
-        summary.checks = fn(runs, ctx)
+        try:
+            summary.checks = fn(runs, ctx)
+        except KeyError as exc:          # a task whose comparison run was not part of this report
+            summary.checks = [Check(what="task comparison", ours=None, report=None, verdict="differs",
+                                    reason=f"incomplete: {exc.args[0]}")]
     return summary

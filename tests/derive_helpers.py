@@ -1,9 +1,8 @@
 """Helpers shared by the derivation tests: cached models, numeric functions of
 the robot files, seeded random states and assertions that name the entry.
 
-Derivations are cached per link count and lambdified functions per
-(robot file, expression, arguments), so a whole test session derives each arm
-once.
+Derivations are cached per link count and compiled numeric functions per
+(robot, expression, inputs), so a whole test session derives each arm once.
 """
 from __future__ import annotations
 
@@ -49,8 +48,8 @@ def arguments(m, name: str) -> list[sp.Symbol]:
 
 
 class NumericArm:
-    """Numeric functions of one robot file: a model expression with the file's
-    exact parameter values substituted, then lambdified over named inputs."""
+    """Numeric functions of one robot: a model expression with the robot file's
+    exact parameter values substituted, compiled to numpy over named inputs."""
 
     def __init__(self, source):
         """source: a robot file path or an already-built derive.Robot."""
@@ -281,3 +280,25 @@ def settle_impedance(a: NumericArm, q0, x_d, k: float = 40.0, d: float = 15.0, g
     if not sol.success:
         raise RuntimeError(f"integration failed: {sol.message}")
     return sol.y[:n, -1], float(np.linalg.norm(sol.y[n:, -1]))
+
+
+# ---------------------------------------------------------------- Task 8 as printed in the report
+
+TASK8_Q0_DEG = [-90.0, -45.0, 0.0]
+PRINTED_J_REACHABLE = [[-0.5000, -0.4455, -0.1125], [-0.0000, 0.3289, 0.3138], [1.0, 1.0, 1.0]]   # x_d = [0, 0.5]
+PRINTED_J_UNREACHABLE = [[0.4828, 0.1494, -0.0863], [-0.5577, -0.5577, -0.3220], [1.0, 1.0, 1.0]]  # x_d = [0, 1.5]
+PRINTED_DET_REACHABLE = -0.1103
+PRINTED_DET_UNREACHABLE = -0.0153          # erratum 2: the printed matrix has det -0.0786
+
+
+def joint_angles_from_pose_jacobian(j, lengths):
+    """q of a planar serial arm from its 3 x n pose Jacobian.
+
+    Column i is [-(y - y_i), x - x_i, 1] with (x_i, y_i) joint i, so column i
+    minus column i+1 (the last column alone) is l_i [-sin theta_i, cos theta_i].
+    Returns q and the norms |(sin, cos)| (1 when the lengths fit the matrix).
+    """
+    j = np.asarray(j, dtype=float)
+    links = np.column_stack([j[:2, :-1] - j[:2, 1:], j[:2, -1]]) / np.asarray(lengths)
+    theta = np.arctan2(-links[0], links[1])
+    return np.concatenate([[theta[0]], np.diff(theta)]), np.hypot(links[0], links[1])

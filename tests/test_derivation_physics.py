@@ -29,7 +29,9 @@ def _fd_jacobian(f, q, h=1e-6):
 @pytest.mark.parametrize("n", [3, 4])
 def test_mass_matrix_is_symmetric(n):
     mass = model(n)["mass_matrix"]
-    assert (mass - mass.T).applyfunc(sp.expand) == sp.zeros(n, n), "M - M^T is not zero"
+    for i in range(n):
+        for j in range(i + 1, n):
+            assert sp.expand(mass[i, j] - mass[j, i]) == 0, f"M[{i},{j}] - M[{j},{i}] = {mass[i, j] - mass[j, i]}"
 
 
 @ARMS

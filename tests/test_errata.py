@@ -15,10 +15,9 @@ import sympy as sp
 
 from derive import observer
 from derive.gain_design import damping_sqrt_design, damping_symmetric_design
-from derive_helpers import (N_STATES, ROOT, arm, assert_close, assert_trig_identity, at, model, random_spd,
-                            random_states, settle_impedance, simulate_observer, trig_normal_form)
-from test_report_numbers import (PRINTED_DET_UNREACHABLE, PRINTED_J_UNREACHABLE, TASK8_Q0_DEG,
-                                 joint_angles_from_pose_jacobian)
+from derive_helpers import (N_STATES, PRINTED_DET_UNREACHABLE, PRINTED_J_UNREACHABLE, ROOT, TASK8_Q0_DEG, arm,
+                            assert_close, assert_trig_identity, at, joint_angles_from_pose_jacobian, model,
+                            random_spd, random_states, settle_impedance, simulate_observer, trig_normal_form)
 
 
 def _lengths():

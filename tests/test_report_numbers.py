@@ -18,7 +18,8 @@ import pytest
 import scipy.linalg
 
 from derive.gain_design import damping_sqrt_design
-from derive_helpers import arm, assert_close, settle_impedance
+from derive_helpers import (PRINTED_DET_REACHABLE, PRINTED_J_REACHABLE, PRINTED_J_UNREACHABLE, TASK8_Q0_DEG, arm,
+                            assert_close, joint_angles_from_pose_jacobian, settle_impedance)
 
 # ------------------------------------------------------------------ the report's text
 
@@ -31,12 +32,6 @@ PRINTED_KD = {
 }
 TYPO = (1.0, (1, 1))                       # erratum 1: printed 8.82
 
-TASK8_Q0_DEG = [-90.0, -45.0, 0.0]
-PRINTED_J_REACHABLE = [[-0.5000, -0.4455, -0.1125], [-0.0000, 0.3289, 0.3138], [1.0, 1.0, 1.0]]   # x_d = [0, 0.5]
-PRINTED_J_UNREACHABLE = [[0.4828, 0.1494, -0.0863], [-0.5577, -0.5577, -0.3220], [1.0, 1.0, 1.0]]  # x_d = [0, 1.5]
-PRINTED_DET_REACHABLE = -0.1103
-PRINTED_DET_UNREACHABLE = -0.0153          # erratum 2: the printed matrix has det -0.0786
-
 PRINTED_DIGITS = 1e-4                      # the Jacobians are printed to 4 decimals
 
 
@@ -47,19 +42,6 @@ def _model_kd(zeta: float) -> np.ndarray:
 
 def _lengths() -> list[float]:
     return [float(link.length) for link in arm().robot.links]
-
-
-def joint_angles_from_pose_jacobian(j, lengths):
-    """q of a planar serial arm from its 3 x n pose Jacobian.
-
-    Column i is [-(y - y_i), x - x_i, 1] with (x_i, y_i) joint i, so column i
-    minus column i+1 (the last column alone) is l_i [-sin theta_i, cos theta_i].
-    Returns q and the norms |(sin, cos)| (1 when the lengths fit the matrix).
-    """
-    j = np.asarray(j, dtype=float)
-    links = np.column_stack([j[:2, :-1] - j[:2, 1:], j[:2, -1]]) / np.asarray(lengths)
-    theta = np.arctan2(-links[0], links[1])
-    return np.concatenate([[theta[0]], np.diff(theta)]), np.hypot(links[0], links[1])
 
 
 # ------------------------------------------------------------------ Task 7

@@ -86,7 +86,8 @@ def test_cli_on_malformed_file_prints_one_error_line_and_writes_nothing(tmp_path
     bad = tmp_path / "bad.yaml"
     bad.write_text(_file(links=[_link(mass="-1"), _link()]))
     before = sorted(p.name for p in tmp_path.rglob("*"))
-    run = subprocess.run([sys.executable, "-m", "derive", "--robot", str(bad)], cwd=tmp_path,
+    out = tmp_path / "out"
+    run = subprocess.run([sys.executable, "-m", "derive", "--robot", str(bad), "--out", str(out)], cwd=tmp_path,
                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 2, f"exit code {run.returncode}, stderr {run.stderr!r}"
@@ -94,7 +95,7 @@ def test_cli_on_malformed_file_prints_one_error_line_and_writes_nothing(tmp_path
     assert len(lines) == 1 and lines[0] == f"error: {bad}: links[0].mass: must be > 0, got -1", \
         f"stderr was {run.stderr!r}"
     assert run.stdout == "", f"nothing should be printed on stdout, got {run.stdout!r}"
-    assert sorted(p.name for p in tmp_path.rglob("*")) == before, "the failed run wrote files"
+    assert not out.exists() and sorted(p.name for p in tmp_path.rglob("*")) == before, "the failed run wrote files"
 
 
 def test_report_arm_file_holds_exact_spec_values():

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from sim.native import SimulationError
 from sim.report import make_report
@@ -59,14 +60,13 @@ def test_run_prints_one_summary_line(cli_run):
 def test_a_diverging_run_reports_one_line_and_writes_nothing(tmp_path):
     data = scenario_data("task05_pd_overdamped") | {"dt": 0.001}
     bad = tmp_path / "diverges.yaml"
-    import yaml
     data["robot"] = str(ROOT / "robots" / "planar3.yaml")
     bad.write_text(yaml.safe_dump(data), encoding="utf-8")
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "sim", "run", str(bad), "--out", str(out)], cwd=ROOT,
                           capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 2, proc.returncode
-    assert proc.stderr.strip().startswith("error: t=0.0") and "non-finite" in proc.stderr, proc.stderr
+    assert proc.stderr.strip().startswith(f"error: {bad}: t=0.0") and "non-finite" in proc.stderr, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert not out.exists(), "output written for a failed run"
 

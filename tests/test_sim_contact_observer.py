@@ -51,8 +51,8 @@ def test_observer_estimate_is_the_first_order_lag_of_the_true_external_torque():
     tr = r.trajectory
     ideal = analysis.first_order_lag(tr.tau_ext, r.gains.K_I, r.scenario.dt)
     err = np.abs(tr.tau_hat - ideal).max()
-    # The generated observer forms tau_hat from p(t_k) and sigma(t_k+1): it lags the ideal by
-    # about K_I dt |p dot| (1 % of p dot at K_I dt = 0.01); measured 2.7 % of the peak, at t = 0.
+    # The observer's explicit Euler integral meets the impact's few-ms spike of tau_ext: measured
+    # 1.2 % of the peak estimate there, under 0.5 % elsewhere.
     assert err < 0.05 * np.abs(ideal).max(), worst("tau_hat vs lag(tau_ext)", tr.tau_hat, ideal, tr.t)
 
 

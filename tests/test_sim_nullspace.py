@@ -87,10 +87,9 @@ def test_singularity_avoidance_keeps_manipulability_above_its_bound():
     threshold = with_.gains.m_threshold
     low = without.trajectory.manipulability.min()
     assert low < 0.1 * threshold, f"without avoidance m only drops to {low:.3g} (threshold {threshold})"
-    kept = with_.trajectory.manipulability.min()
+    kept, at = with_.trajectory.manipulability.min(), with_.trajectory.t[with_.trajectory.manipulability.argmin()]
     assert kept > AVOIDANCE_M_BOUND, (
-        f"with avoidance m drops to {kept:.3g} at t = {with_.trajectory.t[with_.trajectory.manipulability.argmin()]:.3f} s"
-        f" (bound {AVOIDANCE_M_BOUND})")
+        f"with avoidance m drops to {kept:.3g} at t = {at:.3f} s (bound {AVOIDANCE_M_BOUND})")
     assert np.all(np.isfinite(with_.trajectory.tau)) and np.abs(with_.trajectory.tau).max() < 100, \
         f"avoidance torque peaks at {np.abs(with_.trajectory.tau).max():.3g} N m"
 

@@ -18,8 +18,8 @@ from sim import native
 from sim.model import generated_model
 from sim.native import SimulationError
 from sim.run import loop_config
-from sim_helpers import ARM3, ROOT, energy_functions, free_motion, reference_free_motion, reference_zoh, run, \
-    run_inline, worst
+from sim_helpers import (ARM3, ROOT, SCENARIOS, energy_functions, free_motion, reference_free_motion, reference_zoh,
+                         run, run_inline, worst)
 
 
 def _wrap(a):
@@ -153,10 +153,11 @@ def test_exact_projector_at_a_singular_start_fails_with_one_line_not_garbage():
             "controller": {"type": "complete_control", "x_d": [0, 0.5], "K": 40, "D": 15, "D_null": 5, "lam": 0.0}}
     with pytest.raises(SimulationError) as err:
         run_inline(data)
-    assert str(err.value).startswith("t=0 s: controller returned a non-finite torque"), str(err.value)
+    assert str(err.value).startswith(f"{SCENARIOS / 'inline.yaml'}: t=0 s: controller returned a non-finite torque"), \
+        str(err.value)
     assert "\n" not in str(err.value)
 
 
 def test_a_step_too_large_for_the_gains_is_reported_with_its_time():
-    with pytest.raises(SimulationError, match=r"^t=0\.0\d+ s: the state became non-finite"):
+    with pytest.raises(SimulationError, match=r"task05_pd_overdamped\.yaml: t=0\.0\d+ s: the state became non-finite"):
         run("task05_pd_overdamped", dt=0.001)

@@ -12,6 +12,7 @@ from typing import Sequence
 
 import sympy as sp
 
+from .dag import rebuild
 from .nan_guard import guard_piecewise
 from .spec import FunctionSpec, ModuleSpec
 from .structure import restructure
@@ -47,11 +48,12 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False) -> Lowered:
     guard NaN through Piecewise defaults, then one joint CSE."""
     values_of = module.param_values
     params = set(values_of)
+    fold_cache, guard_cache = {}, {}       # shared across entries: they share subtrees
     outputs = []
     for out in fn.outputs:
         values = tuple(sp.sympify(v) for v in out.values)
         if fold:
-            values = tuple(v.xreplace(values_of) for v in values)
+            values = tuple(rebuild(v, lambda node: values_of.get(node, node), fold_cache) for v in values)
         values = restructure(out.structure, values, module.dq, params)
-        outputs.append(tuple(guard_piecewise(v) for v in values))
+        outputs.append(tuple(guard_piecewise(v, guard_cache) for v in values))
     return joint_cse(outputs)

@@ -9,6 +9,8 @@ from __future__ import annotations
 import sympy as sp
 from sympy.core.relational import Relational
 
+from .dag import rebuild
+
 
 class zero_unless_nan(sp.Function):
     """0 * x, kept unevaluated so SymPy does not fold it to 0."""
@@ -16,12 +18,13 @@ class zero_unless_nan(sp.Function):
     is_real = True
 
 
-def guard_piecewise(expr: sp.Expr) -> sp.Expr:
-    def rewrite(pw):
-        *pieces, (default, last_cond) = pw.args
+def guard_piecewise(expr: sp.Expr, cache: dict | None = None) -> sp.Expr:
+    def rewrite(node):
+        if not isinstance(node, sp.Piecewise):
+            return node
+        *pieces, (default, last_cond) = node.args
         if last_cond != sp.true or not pieces or not isinstance(pieces[-1][1], Relational):
-            return pw
+            return node
         rel = pieces[-1][1]
-        guard = zero_unless_nan(rel.lhs - rel.rhs)
-        return sp.Piecewise(*pieces, (default + guard, True))
-    return expr.replace(lambda x: isinstance(x, sp.Piecewise), rewrite)
+        return sp.Piecewise(*pieces, (default + zero_unless_nan(rel.lhs - rel.rhs), True))
+    return rebuild(expr, rewrite, cache)

@@ -45,15 +45,17 @@ static void params_from_array(const double *a, params_t *p)
 static double wall_force(const sim_config *c, const params_t *p, const double *q, const double *dq,
                          double force[2], double jacobian[3 * N])
 {
-    double pose[3], velocity[3];
+    double pose[3];
     force[0] = force[1] = 0.0;
     GEN(fk)(q, p, pose);
     double depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] +
                      (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
     if (depth <= 0.0) return 0.0;
     GEN(jacobian)(q, p, jacobian);
-    GEN(tcp_velocity)(q, dq, p, velocity);
-    double v_n = velocity[0] * c->wall_normal[0] + velocity[1] * c->wall_normal[1];
+    /* TCP velocity along the normal from the Jacobian already at hand (= tcp_velocity). */
+    double v_n = 0.0;
+    for (int j = 0; j < N; ++j)
+        v_n += (jacobian[j] * c->wall_normal[0] + jacobian[N + j] * c->wall_normal[1]) * dq[j];
     double f = c->wall_stiffness * depth - c->wall_damping * v_n;
     if (f < 0.0) f = 0.0;
     force[0] = f * c->wall_normal[0];
@@ -197,18 +199,23 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         if (!all_finite(qm, N) || !all_finite(dqm, N))
             return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: a noise sample is not finite", t, NULL);
 
+        /* Observer first, on the measurement at t_k and the torque held over
+         * [t_k-1, t_k] (the convention of derive/observer.py: sigma then pairs
+         * with p(q_k, dq_k)); at t_0 it starts at sigma = p(0), tau_hat = 0. */
+        if (c->K_I) {
+            if (k == 0)
+                GEN(observer_init)(qm, dqm, &p, &obs);
+            else
+                GEN(observer_step)(qm, dqm, r->tau + (k - 1) * N, c->K_I, c->dt, &p, &obs);
+            memcpy(r->tau_hat + k * N, obs.tau_hat, sizeof(double) * N);
+        } else {
+            memset(r->tau_hat + k * N, 0, sizeof(double) * N);
+        }
         control(c, &p, qm, dqm, tau);
         if (!all_finite(tau, N))
             return fail(message, message_len, SIM_NONFINITE_TORQUE,
                         "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
                         "(singular configuration with lam = 0?)", t, qm);
-        if (c->K_I) {
-            if (k == 0) GEN(observer_init)(qm, dqm, &p, &obs);
-            GEN(observer_step)(qm, dqm, tau, c->K_I, c->dt, &p, &obs);
-            memcpy(r->tau_hat + k * N, obs.tau_hat, sizeof(double) * N);
-        } else {
-            memset(r->tau_hat + k * N, 0, sizeof(double) * N);
-        }
         if (rows) *rows = k + 1;
 
         if (k == c->n_steps) break;

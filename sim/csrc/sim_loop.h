@@ -61,7 +61,8 @@ typedef struct {
     double *q, *dq;            /* n  true state */
     double *q_meas, *dq_meas;  /* n  what controller and observer see (state + noise) */
     double *tau;               /* n  commanded torque, held over [t_k, t_k+1) */
-    double *tau_hat;           /* n  observer estimate after its update at t_k (0 without observer) */
+    double *tau_hat;           /* n  observer estimate at t_k: updated with the measurement at t_k and the
+                                      torque of [t_k-1, t_k] (0 without observer) */
     /* derived by sim_outputs: */
     double *tau_task;          /* n  cartesian_impedance part of a complete_control torque; = tau otherwise */
     double *tau_contact;       /* n  J^T F of the wall at the true state */

@@ -1,0 +1,68 @@
+"""Every generated function, in every target, equals the derivation's SymPy
+expression at 200 seeded states (30-digit oracle): 1e-12 relative in double,
+1e-5 in float. Targets with a parameter struct or keyword get perturbed robot
+parameters (so a folded constant leaking into them shows); folded builds get
+the robot file's values.
+"""
+from __future__ import annotations
+
+import zlib
+from functools import lru_cache
+
+import pytest
+
+import codegen_helpers as h
+
+ARM3_FUNCTIONS = [fn.name for fn in h.module_spec(h.ARM3).functions]
+PARAM_SEED = 31
+
+
+@pytest.fixture(scope="session")
+def arm3_targets(tmp_path_factory):
+    return h.TargetSet(h.ARM3, h.GENERATED, tmp_path_factory.mktemp("arm3_builds"))
+
+
+def seed_of(name: str) -> int:
+    return zlib.crc32(name.encode())
+
+
+@lru_cache(maxsize=None)
+def reference(robot_file, name: str, folded: bool):
+    """(fn, inputs, params, oracle), cached across targets. Inputs are float32
+    values, so the float builds see exactly what the oracle sees."""
+    module = h.module_spec(robot_file)
+    fn = next(f for f in module.functions if f.name == name)
+    inputs = h.as_float32(h.sample_inputs(fn, module.n, seed_of(name)))
+    params = None if folded else h.perturbed_params(module, PARAM_SEED)
+    values = params if params is not None else {p.symbol: p.value for p in module.params}
+    return fn, inputs, params, h.oracle(robot_file, fn, inputs, values)
+
+
+def check_target(targets, robot_file, target: str, name: str) -> None:
+    real = "float" if target in h.FLOAT_TARGETS else "double"
+    fn, inputs, params, expected = reference(robot_file, name, target in h.FOLDED_TARGETS)
+    got = targets.evaluate(target, fn, inputs, params)
+    h.assert_matches(target, fn, got, expected, inputs, h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE, real)
+
+
+@pytest.mark.parametrize("target", h.TARGETS)
+@pytest.mark.parametrize("name", ARM3_FUNCTIONS)
+def test_arm3_function_equals_sympy_expression_at_200_states(arm3_targets, target, name):
+    check_target(arm3_targets, h.ARM3, target, name)
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("name", ARM3_FUNCTIONS)
+def test_equality_check_rejects_ten_times_the_tolerance(real, name):
+    """The comparison used above is not vacuous: an error of 10 x rtol in one
+    entry of every state is reported (so the rounding bound cannot hide it)."""
+    fn, inputs, params, expected = reference(h.ARM3, name, folded=False)
+    rtol = h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE
+    got = []
+    for k, r in enumerate(expected.values):
+        flat = r.reshape(r.shape[0], -1).copy()
+        norms = h.np.max(h.np.abs(flat), axis=1)
+        flat[:, -1] += 10 * rtol * h.np.where(norms > 0, norms, 1.0)
+        got.append(flat.reshape(r.shape))
+    with pytest.raises(AssertionError, match=f"{name} output"):
+        h.assert_matches("perturbed", fn, got, expected, inputs, rtol, real)
