@@ -42,13 +42,43 @@ check-generated: | $(VENV_STAMP)
 	for seed in $(CODEGEN_SEEDS); do \
 	  PYTHONHASHSEED=$$seed $(PY) -m derive --robot $(ROBOT) --out "$$tmp/$$seed" > "$$tmp/log-$$seed" \
 	    || { cat "$$tmp/log-$$seed"; exit 1; }; \
-	  if ! diff -r "$(CODEGEN_OUT)" "$$tmp/$$seed" > "$$tmp/diff-$$seed"; then \
+	  if ! diff -r -x __pycache__ "$(CODEGEN_OUT)" "$$tmp/$$seed" > "$$tmp/diff-$$seed"; then \
 	    head -n 40 "$$tmp/diff-$$seed"; \
 	    echo "check-generated: $(CODEGEN_OUT)/ differs from a regeneration of $(ROBOT) under PYTHONHASHSEED=$$seed (run make generate and commit)"; \
 	    exit 1; fi; \
 	  echo "check-generated: PYTHONHASHSEED=$$seed reproduces $(CODEGEN_OUT)/ byte for byte"; \
 	done
 	@mkdir -p $(dir $(CODEGEN_STAMP)) && touch $(CODEGEN_STAMP)
+
+# Benchmarks (not part of make or make test): op counts, generated C against
+# Pinocchio's C++ (headers and libraries from the pin wheel, Eigen from Debian),
+# batched Python throughput against a loop over Pinocchio's Python bindings.
+PIN_PREFIX := $(VENV)/lib/python3.11/site-packages/cmeel.prefix
+BENCH_DIR := build/bench
+PIN_CXXFLAGS := -std=c++17 -O2 -DNDEBUG -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_MPL_LIMIT_LIST_SIZE=30 \
+                -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -I$(PIN_PREFIX)/include -I/usr/include/eigen3 -I$(CODEGEN_OUT)/c
+PIN_LDFLAGS := -L$(PIN_PREFIX)/lib -Wl,-rpath,$(abspath $(PIN_PREFIX)/lib) -lpinocchio_default -lm
+
+$(BENCH_DIR)/bench_pinocchio.o: benchmarks/codegen/bench_pinocchio.cpp $(CODEGEN_OUT)/c/arm3.h | $(VENV_STAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(PIN_CXXFLAGS) -c $< -o $@
+
+$(BENCH_DIR)/arm3_params.o: $(CODEGEN_OUT)/c/arm3.c $(CODEGEN_OUT)/c/arm3.h
+	@mkdir -p $(@D)
+	$(CODEGEN_CC) -std=c99 -O2 -c $< -o $@
+
+$(BENCH_DIR)/arm3_folded.o: $(CODEGEN_OUT)/c/arm3.c $(CODEGEN_OUT)/c/arm3.h
+	@mkdir -p $(@D)
+	$(CODEGEN_CC) -std=c99 -O2 -DARM3_FOLD_PARAMS -c $< -o $@
+
+$(BENCH_DIR)/bench_pinocchio_%: $(BENCH_DIR)/bench_pinocchio.o $(BENCH_DIR)/arm3_%.o
+	$(CXX) $^ $(PIN_LDFLAGS) -o $@
+
+codegen-bench: $(BENCH_DIR)/bench_pinocchio_params $(BENCH_DIR)/bench_pinocchio_folded $(BINDINGS_LIB)
+	$(PY) benchmarks/codegen/op_counts.py $(ROBOT)
+	$(BENCH_DIR)/bench_pinocchio_params 2000 101 "parameters from the struct"
+	$(BENCH_DIR)/bench_pinocchio_folded 2000 101 "ARM3_FOLD_PARAMS"
+	$(PY) benchmarks/codegen/bench_batch.py 20000 9
 
 ALL_TARGETS += generate bindings
 TEST_PREREQS += check-generated bindings

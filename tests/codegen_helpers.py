@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import zlib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -492,3 +493,31 @@ class TargetSet:
                     outs.append(r.T.reshape((count, *arg.shape)))
             return outs
         raise KeyError(target)
+
+
+# ------------------------------------------------------------------ one equality check
+
+PARAM_SEED = 31
+
+
+def seed_of(name: str) -> int:
+    return zlib.crc32(name.encode())
+
+
+@lru_cache(maxsize=None)
+def reference(robot_file, name: str, folded: bool):
+    """(fn, inputs, params, oracle), cached across targets. Inputs are float32
+    values, so the float builds see exactly what the oracle sees."""
+    module = module_spec(robot_file)
+    fn = next(f for f in module.functions if f.name == name)
+    inputs = as_float32(sample_inputs(fn, module.n, seed_of(name)))
+    params = None if folded else perturbed_params(module, PARAM_SEED)
+    values = params if params is not None else {p.symbol: p.value for p in module.params}
+    return fn, inputs, params, oracle(robot_file, fn, inputs, values)
+
+
+def check_target(targets, robot_file, target: str, name: str) -> None:
+    real = "float" if target in FLOAT_TARGETS else "double"
+    fn, inputs, params, expected = reference(robot_file, name, target in FOLDED_TARGETS)
+    got = targets.evaluate(target, fn, inputs, params)
+    assert_matches(target, fn, got, expected, inputs, RTOL_FLOAT if real == "float" else RTOL_DOUBLE, real)

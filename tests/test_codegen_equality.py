@@ -6,15 +6,11 @@ the robot file's values.
 """
 from __future__ import annotations
 
-import zlib
-from functools import lru_cache
-
 import pytest
 
 import codegen_helpers as h
 
 ARM3_FUNCTIONS = [fn.name for fn in h.module_spec(h.ARM3).functions]
-PARAM_SEED = 31
 
 
 @pytest.fixture(scope="session")
@@ -22,33 +18,10 @@ def arm3_targets(tmp_path_factory):
     return h.TargetSet(h.ARM3, h.GENERATED, tmp_path_factory.mktemp("arm3_builds"))
 
 
-def seed_of(name: str) -> int:
-    return zlib.crc32(name.encode())
-
-
-@lru_cache(maxsize=None)
-def reference(robot_file, name: str, folded: bool):
-    """(fn, inputs, params, oracle), cached across targets. Inputs are float32
-    values, so the float builds see exactly what the oracle sees."""
-    module = h.module_spec(robot_file)
-    fn = next(f for f in module.functions if f.name == name)
-    inputs = h.as_float32(h.sample_inputs(fn, module.n, seed_of(name)))
-    params = None if folded else h.perturbed_params(module, PARAM_SEED)
-    values = params if params is not None else {p.symbol: p.value for p in module.params}
-    return fn, inputs, params, h.oracle(robot_file, fn, inputs, values)
-
-
-def check_target(targets, robot_file, target: str, name: str) -> None:
-    real = "float" if target in h.FLOAT_TARGETS else "double"
-    fn, inputs, params, expected = reference(robot_file, name, target in h.FOLDED_TARGETS)
-    got = targets.evaluate(target, fn, inputs, params)
-    h.assert_matches(target, fn, got, expected, inputs, h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE, real)
-
-
 @pytest.mark.parametrize("target", h.TARGETS)
 @pytest.mark.parametrize("name", ARM3_FUNCTIONS)
 def test_arm3_function_equals_sympy_expression_at_200_states(arm3_targets, target, name):
-    check_target(arm3_targets, h.ARM3, target, name)
+    h.check_target(arm3_targets, h.ARM3, target, name)
 
 
 @pytest.mark.parametrize("real", ["double", "float"])
@@ -56,7 +29,7 @@ def test_arm3_function_equals_sympy_expression_at_200_states(arm3_targets, targe
 def test_equality_check_rejects_ten_times_the_tolerance(real, name):
     """The comparison used above is not vacuous: an error of 10 x rtol in one
     entry of every state is reported (so the rounding bound cannot hide it)."""
-    fn, inputs, params, expected = reference(h.ARM3, name, folded=False)
+    fn, inputs, params, expected = h.reference(h.ARM3, name, folded=False)
     rtol = h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE
     got = []
     for k, r in enumerate(expected.values):

@@ -12,10 +12,14 @@ from typing import Sequence
 
 import sympy as sp
 
-from .dag import rebuild
+from .dag import rebuild, symbols_in
 from .nan_guard import guard_piecewise
 from .spec import FunctionSpec, ModuleSpec
 from .structure import restructure
+from .trig import joint_trig, libm_calls
+
+
+LIBM_CALL_COST = 10     # one sin/cos/sincos call, in arithmetic operations (a low estimate)
 
 
 @dataclass(frozen=True)
@@ -24,6 +28,13 @@ class Lowered:
     temps: tuple[tuple[sp.Symbol, sp.Expr], ...]
     outputs: tuple[tuple[sp.Expr, ...], ...]        # one tuple per output Arg, row-major
     ops: int                                         # sympy count_ops over temps + outputs
+    calls: int = 0                                   # libm trig calls (sin and cos of one argument: one)
+    trig: str = "direct"                             # direct sin/cos of sums, or "joint" (per-joint sincos)
+
+    @property
+    def cost(self) -> int:
+        """Weighted cost used to choose the trig form: ops + LIBM_CALL_COST per call."""
+        return self.ops + LIBM_CALL_COST * self.calls
 
 
 def count_ops(temps, outputs) -> int:
@@ -31,21 +42,66 @@ def count_ops(temps, outputs) -> int:
     return total + sum(sp.count_ops(x) for out in outputs for x in out)
 
 
-def joint_cse(outputs: Sequence[Sequence[sp.Expr]]) -> Lowered:
-    """CSE over every entry of every output at once."""
-    flat = [x for out in outputs for x in out]
-    temps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_tmp", real=True), order="none")
+def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = "direct") -> Lowered:
+    """CSE over every entry of every output at once.
+
+    ``definitions`` are placeholders already bound to expressions (the joint
+    trig terms); they go through the same CSE call and become temporaries,
+    ordered so that each is defined before use, then everything is renamed
+    _tmp0, _tmp1, ... in evaluation order.
+    """
+    definitions = list(definitions)
+    flat = [expr for _, expr in definitions] + [x for out in outputs for x in out]
+    temps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_cse", cls=sp.Dummy, real=True), order="none")
+    bound = list(temps) + [(sym, red) for (sym, _), red in zip(definitions, reduced[:len(definitions)])]
+    reduced = reduced[len(definitions):]
+    ordered = _dependency_order(_reachable(bound, reduced))
+    names = {sym: sp.Symbol(f"_tmp{k}", real=True) for k, (sym, _) in enumerate(ordered)}
+    temps = tuple((names[sym], expr.xreplace(names)) for sym, expr in ordered)
     grouped, i = [], 0
     for out in outputs:
-        grouped.append(tuple(reduced[i:i + len(out)]))
+        grouped.append(tuple(sp.sympify(x).xreplace(names) for x in reduced[i:i + len(out)]))
         i += len(out)
-    temps = tuple((sym, expr) for sym, expr in temps)
-    return Lowered(temps, tuple(grouped), count_ops(temps, grouped))
+    calls = libm_calls([e for _, e in temps] + [x for out in grouped for x in out])
+    return Lowered(temps, tuple(grouped), count_ops(temps, grouped), calls, trig)
 
 
-def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False) -> Lowered:
+def _reachable(bound: list, roots: list) -> list:
+    """The temporaries the outputs use, directly or through other temporaries."""
+    table = dict(bound)
+    needed, stack = set(), [s for s in symbols_in(roots) if s in table]
+    while stack:
+        sym = stack.pop()
+        if sym in needed:
+            continue
+        needed.add(sym)
+        stack.extend(s for s in symbols_in([table[sym]]) if s in table and s not in needed)
+    return [(sym, expr) for sym, expr in bound if sym in needed]
+
+
+def _dependency_order(bound: list) -> list:
+    """Stable topological order: each temporary after the ones it uses."""
+    index = {sym: k for k, (sym, _) in enumerate(bound)}
+    deps = {sym: [d for d in symbols_in([expr]) if d in index] for sym, expr in bound}
+    done, out = set(), []
+
+    def visit(sym):
+        if sym in done:
+            return
+        done.add(sym)
+        for d in sorted(deps[sym], key=index.get):
+            visit(d)
+        out.append((sym, dict(bound)[sym]))
+    for sym, _ in bound:
+        visit(sym)
+    return out
+
+
+def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False, trig: str | None = None) -> Lowered:
     """Fold the robot's values in (if asked), apply the output's chain rewrite,
-    guard NaN through Piecewise defaults, then one joint CSE."""
+    guard NaN through Piecewise defaults, then one joint CSE; with trig None,
+    both trig forms are lowered and the one of lower weighted cost is kept
+    (ties: direct)."""
     values_of = module.param_values
     params = set(values_of)
     fold_cache, guard_cache = {}, {}       # shared across entries: they share subtrees
@@ -56,4 +112,14 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False) -> Lowered:
             values = tuple(rebuild(v, lambda node: values_of.get(node, node), fold_cache) for v in values)
         values = restructure(out.structure, values, module.dq, params)
         outputs.append(tuple(guard_piecewise(v, guard_cache) for v in values))
-    return joint_cse(outputs)
+    if trig == "direct":
+        return joint_cse(outputs)
+    if trig == "joint":
+        return lower_joint(outputs)
+    direct, joint = joint_cse(outputs), lower_joint(outputs)
+    return joint if joint.cost < direct.cost else direct
+
+
+def lower_joint(outputs) -> Lowered:
+    rewritten, definitions = joint_trig(outputs)
+    return joint_cse(rewritten, definitions, trig="joint")

@@ -31,3 +31,18 @@ def rebuild(expr: sp.Basic, transform: Callable[[sp.Basic], sp.Basic], cache: di
         rebuilt = node if all(x is y for x, y in zip(args, node.args)) else node.func(*args)
         cache[node] = transform(rebuilt)
     return cache[expr]
+
+
+def symbols_in(exprs) -> set:
+    """The free symbols of some expressions, each distinct node visited once."""
+    seen, found = set(), set()
+    stack = [sp.sympify(x) for x in exprs]
+    while stack:
+        node = stack.pop()
+        if node in seen:
+            continue
+        seen.add(node)
+        if node.is_Symbol:
+            found.add(node)
+        stack.extend(node.args)
+    return found

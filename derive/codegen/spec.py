@@ -8,11 +8,13 @@ robot parameters, then outputs. Entries are row-major.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import sympy as sp
 
 from ..model import Model
 from ..robot import Robot
+from .dag import symbols_in
 from .structure import FORCE, INERTIA
 
 
@@ -92,6 +94,18 @@ class ModuleSpec:
 
 # ---------------------------------------------------------------- helpers
 
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def display_path(source: str) -> str:
+    """The robot file as named in generated files: relative to the repository
+    when inside it, else its file name, so output never depends on the cwd."""
+    path = Path(source).resolve()
+    try:
+        return path.relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return path.name
+
 def _flat(m) -> tuple[sp.Expr, ...]:
     if isinstance(m, sp.MatrixBase):
         return tuple(m[i, j] for i in range(m.rows) for j in range(m.cols))
@@ -165,8 +179,11 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     def tau_out(values, doc=tau_doc):
         return _vec("tau", doc, values)
 
-    lam_reg = Regulariser("lam", LAM_DEFAULT,
-                          "inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities")
+    lam_static = Regulariser("lam", LAM_DEFAULT,
+                             "inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; "
+                             "finite for lam > 0, exact for lam = 0 away from singularities")
+    lam_dynamic = Regulariser("lam", LAM_DEFAULT,
+                              "inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities")
     eps_grad_reg = Regulariser("eps", EPS_GRADIENT_DEFAULT,
                                "differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0")
     eps_avoid_reg = Regulariser("eps", EPS_AVOIDANCE_DEFAULT,
@@ -211,11 +228,11 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         [_vec("grad", "gradient (m^2/rad)", e["manipulability_gradient"])], [eps_grad_reg])
     add("pseudo_inverse", "Damped pseudo-inverse Jt^T (Jt Jt^T + lam^2 I)^-1 of the translational Jacobian.", [q, lam],
         [_mat("Jpinv", "pseudo-inverse, n x 2 (1/m)", e["pseudo_inverse"],
-              tuple(f"Jpinv({i + 1},{c})" for i in range(n) for c in ("x", "y")))], [lam_reg])
+              tuple(f"Jpinv({i + 1},{c})" for i in range(n) for c in ("x", "y")))], [lam_static])
     add("nullspace_projector", "Dynamically consistent projector I - Jt^T (Jt M^-1 Jt^T + lam^2 I)^-1 Jt M^-1 (Problem 2.5.1).",
-        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector"])], [lam_reg])
+        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector"])], [lam_dynamic])
     add("nullspace_projector_static", "Static projector I - Jt^T Jpinv^T (Problem 2.5.7).",
-        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector_static"])], [lam_reg])
+        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector_static"])], [lam_static])
     add("gravity_compensation", "tau = g(q) (Task 4).", [q],
         [_vec("tau", tau_doc, e["gravity_compensation"], structure=FORCE)])
     add("joint_pd", "tau = -K_p (q - q_d) - K_d dq + g(q) (Problem 2.2.1 with gravity compensation).",
@@ -225,9 +242,9 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     add("cartesian_impedance", "tau = Jt^T (-K (x - x_d) - D dx) + g(q) (Problem 2.3.4 with gravity compensation).",
         [q, dq, x_d, k_t, d_t], [tau_out(e["cartesian_impedance"])])
     add("nullspace_damping", "tau = -N D_null dq with the dynamically consistent projector (Problem 2.5.3).",
-        [q, dq, d_null, lam], [tau_out(e["nullspace_damping"])], [lam_reg])
+        [q, dq, d_null, lam], [tau_out(e["nullspace_damping"])], [lam_dynamic])
     add("nullspace_damping_static", "tau = -N D_null dq with the static projector.",
-        [q, dq, d_null, lam], [tau_out(e["nullspace_damping_static"])], [lam_reg])
+        [q, dq, d_null, lam], [tau_out(e["nullspace_damping_static"])], [lam_static])
     add("singularity_avoidance", "tau = -dU/dq, U = k_s / (2 (m^2 + eps)) while m < m_threshold, exact m (Problem 2.5.6).",
         [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance"])], [eps_avoid_reg])
     if n == 3:
@@ -235,9 +252,9 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
             [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance_report"])], [eps_avoid_reg])
     complete_inputs = [q, dq, x_d, k_t, d_t, d_null, k_s, m_thr, eps_avoid, lam]
     add("complete_control", "Impedance + g + N (-D_null dq) + N tau_avoid with the dynamic projector (Problem 2.5.7).",
-        complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_reg])
+        complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_dynamic])
     add("complete_control_static", "As complete_control with the static projector I - Jt^T Jpinv^T (the report's choice).",
-        complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_reg])
+        complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_static])
 
     sigma_out = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True,
                     structure=FORCE)
@@ -255,7 +272,7 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     for group, syms in (("length", p.length), ("mass", p.mass), ("com", p.com), ("inertia", p.inertia)):
         fields.extend(ParamField(sym, group, i, values[sym]) for i, sym in enumerate(syms))
     fields.append(ParamField(p.gravity, "gravity", None, values[p.gravity]))
-    module = ModuleSpec(robot=robot.name, source=robot.source, n=n, params=tuple(fields), functions=tuple(f),
+    module = ModuleSpec(robot=robot.name, source=display_path(robot.source), n=n, params=tuple(fields), functions=tuple(f),
                         dq=tuple(s.dq))
     _check_inputs_cover_outputs(module)
     return module
@@ -267,8 +284,7 @@ def _check_inputs_cover_outputs(module: ModuleSpec) -> None:
     for fn in module.functions:
         known = params | {sym for arg in fn.inputs for sym in arg.values}
         for arg in fn.outputs:
-            for x in arg.values:
-                missing = sp.sympify(x).free_symbols - known
-                if missing:
-                    names = ", ".join(sorted(str(m) for m in missing))
-                    raise ValueError(f"spec: {fn.name}: output {arg.name} uses {names}, which is not an input")
+            missing = symbols_in(arg.values) - known
+            if missing:
+                names = ", ".join(sorted(str(m) for m in missing))
+                raise ValueError(f"spec: {fn.name}: output {arg.name} uses {names}, which is not an input")

@@ -20,6 +20,7 @@ from typing import Sequence
 import sympy as sp
 
 from ..simplify import planar_trigsimp
+from .dag import symbols_in
 
 FORCE = "force"          # a generalised force or momentum: transforms with S^T
 INERTIA = "inertia"      # the joint-space inertia matrix: S^T M_abs S
@@ -50,7 +51,7 @@ def collect_state(expr: sp.Expr, state: set) -> sp.Expr:
 def _state_symbols(exprs, params: set) -> set:
     free = set()
     for x in exprs:
-        free |= sp.sympify(x).free_symbols
+        free |= symbols_in([x])
     return free - params
 
 

@@ -48,6 +48,7 @@ typedef struct {
  * out   pose[3]: TCP pose
  *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
  * ops: 18 with parameters from p, 18 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
 
@@ -62,6 +63,7 @@ void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
  *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
  *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
  * ops: 21 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
 
@@ -78,6 +80,7 @@ void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
  *           [3] d/dt dy/dq1  [4] d/dt dy/dq2  [5] d/dt dy/dq3
  *           [6] d/dt dphi/dq1  [7] d/dt dphi/dq2  [8] d/dt dphi/dq3
  * ops: 41 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_jacobian_dot(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Jdot[9]);
 
@@ -92,6 +95,7 @@ void arm3_jacobian_dot(const arm3_real q[3], const arm3_real dq[3], const arm3_p
  * out   velocity[3]: TCP velocity
  *           [0] dx (m/s)  [1] dy (m/s)  [2] dphi (rad/s)
  * ops: 31 with parameters from p, 31 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_tcp_velocity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real velocity[3]);
 
@@ -105,7 +109,8 @@ void arm3_tcp_velocity(const arm3_real q[3], const arm3_real dq[3], const arm3_p
  *           [0] M(1,1)  [1] M(1,2)  [2] M(1,3)
  *           [3] M(2,1)  [4] M(2,2)  [5] M(2,3)
  *           [6] M(3,1)  [7] M(3,2)  [8] M(3,3)
- * ops: 43 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 46 with parameters from p, 24 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9]);
 
@@ -121,7 +126,8 @@ void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9]
  *           [0] C(1,1)  [1] C(1,2)  [2] C(1,3)
  *           [3] C(2,1)  [4] C(2,2)  [5] C(2,3)
  *           [6] C(3,1)  [7] C(3,2)  [8] C(3,3)
- * ops: 43 with parameters from p, 31 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 46 with parameters from p, 34 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real C[9]);
 
@@ -135,7 +141,8 @@ void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   c[3]: C(q, dq) dq (N m)
  *           [0] c1  [1] c2  [2] c3
- * ops: 31 with parameters from p, 24 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 34 with parameters from p, 27 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3]);
 
@@ -148,6 +155,7 @@ void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm
  * out   g[3]: gravity torque (N m)
  *           [0] g1  [1] g2  [2] g3
  * ops: 22 with parameters from p, 13 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g[3]);
 
@@ -167,7 +175,8 @@ void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g
  *           [0] c1  [1] c2  [2] c3
  * out   g[3]: gravity torque (N m)
  *           [0] g1  [1] g2  [2] g3
- * ops: 83 with parameters from p, 57 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 92 with parameters from p, 66 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 
@@ -181,7 +190,8 @@ void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], con
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   momentum[3]: generalised momentum (N m s)
  *           [0] momentum1  [1] momentum2  [2] momentum3
- * ops: 51 with parameters from p, 35 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 54 with parameters from p, 38 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
 
@@ -197,7 +207,8 @@ void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_param
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   ddq[3]: joint accelerations (rad/s^2)
  *           [0] ddq1  [1] ddq2  [2] ddq3
- * ops: 157 with parameters from p, 116 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 166 with parameters from p, 125 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
 
@@ -209,7 +220,8 @@ void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const ar
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   m[1]: manipulability (m^2)
  *           [0] m
- * ops: 23 with parameters from p, 17 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 26 with parameters from p, 20 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_manipulability(const arm3_real q[3], const arm3_params *p, arm3_real m[1]);
 
@@ -222,6 +234,7 @@ void arm3_manipulability(const arm3_real q[3], const arm3_params *p, arm3_real m
  * out   m[1]: manipulability (m^2)
  *           [0] m
  * ops: 4 with parameters from p, 3 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 1 sin/cos argument (sin/cos of the angle sums)
  */
 void arm3_manipulability_report(const arm3_real q[3], const arm3_params *p, arm3_real m[1]);
 
@@ -235,7 +248,8 @@ void arm3_manipulability_report(const arm3_real q[3], const arm3_params *p, arm3
  * out   grad[3]: gradient (m^2/rad)
  *           [0] grad1  [1] grad2  [2] grad3
  * regularised by eps: differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0
- * ops: 50 with parameters from p, 45 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 53 with parameters from p, 48 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_manipulability_gradient(const arm3_real q[3], arm3_real eps, const arm3_params *p, arm3_real grad[3]);
 
@@ -250,8 +264,9 @@ void arm3_manipulability_gradient(const arm3_real q[3], arm3_real eps, const arm
  *           [0] Jpinv(1,x)  [1] Jpinv(1,y)
  *           [2] Jpinv(2,x)  [3] Jpinv(2,y)
  *           [4] Jpinv(3,x)  [5] Jpinv(3,y)
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 133 with parameters from p, 131 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 140 with parameters from p, 138 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_pseudo_inverse(const arm3_real q[3], arm3_real lam, const arm3_params *p, arm3_real Jpinv[6]);
 
@@ -266,8 +281,9 @@ void arm3_pseudo_inverse(const arm3_real q[3], arm3_real lam, const arm3_params 
  *           [0] N(1,1)  [1] N(1,2)  [2] N(1,3)
  *           [3] N(2,1)  [4] N(2,2)  [5] N(2,3)
  *           [6] N(3,1)  [7] N(3,2)  [8] N(3,3)
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 208 with parameters from p, 188 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 215 with parameters from p, 190 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_projector(const arm3_real q[3], arm3_real lam, const arm3_params *p, arm3_real N[9]);
 
@@ -282,8 +298,9 @@ void arm3_nullspace_projector(const arm3_real q[3], arm3_real lam, const arm3_pa
  *           [0] N(1,1)  [1] N(1,2)  [2] N(1,3)
  *           [3] N(2,1)  [4] N(2,2)  [5] N(2,3)
  *           [6] N(3,1)  [7] N(3,2)  [8] N(3,3)
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 167 with parameters from p, 165 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 176 with parameters from p, 174 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_projector_static(const arm3_real q[3], arm3_real lam, const arm3_params *p, arm3_real N[9]);
 
@@ -296,6 +313,7 @@ void arm3_nullspace_projector_static(const arm3_real q[3], arm3_real lam, const 
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * ops: 22 with parameters from p, 13 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_gravity_compensation(const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
 
@@ -320,6 +338,7 @@ void arm3_gravity_compensation(const arm3_real q[3], const arm3_params *p, arm3_
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * ops: 70 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_joint_pd(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
 
@@ -344,6 +363,7 @@ void arm3_joint_pd(const arm3_real q[3], const arm3_real dq[3], const arm3_real 
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * ops: 39 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: none
  */
 void arm3_joint_pd_uncompensated(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
 
@@ -366,6 +386,7 @@ void arm3_joint_pd_uncompensated(const arm3_real q[3], const arm3_real dq[3], co
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * ops: 77 with parameters from p, 68 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_cartesian_impedance(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_params *p, arm3_real tau[3]);
 
@@ -384,8 +405,9 @@ void arm3_cartesian_impedance(const arm3_real q[3], const arm3_real dq[3], const
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 262 with parameters from p, 242 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 269 with parameters from p, 244 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
@@ -404,8 +426,9 @@ void arm3_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const a
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 226 with parameters from p, 224 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 231 with parameters from p, 229 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
@@ -421,7 +444,8 @@ void arm3_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], 
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * ops: 57 with parameters from p, 52 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 60 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
 
@@ -438,6 +462,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * ops: 19 with parameters from p, 16 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 1 sin/cos argument (sin/cos of the angle sums)
  */
 void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
 
@@ -468,8 +493,9 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 383 with parameters from p, 351 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 390 with parameters from p, 353 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
@@ -500,8 +526,9 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * regularised by lam: inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 335 with parameters from p, 324 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 339 with parameters from p, 328 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
@@ -517,7 +544,8 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
  *           [0] sigma1  [1] sigma2  [2] sigma3
  * out   s->tau_hat[3]: external torque estimate (N m)
  *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
- * ops: 51 with parameters from p, 35 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 54 with parameters from p, 38 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
 
@@ -544,7 +572,8 @@ void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_
  *           [0] sigma1  [1] sigma2  [2] sigma3
  * out   s->tau_hat[3]: external torque estimate (N m)
  *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
- * ops: 194 with parameters from p, 138 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 200 with parameters from p, 147 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 

@@ -801,7 +801,7 @@ def pseudo_inverse(q, lam=0.001, *, params=None):
         params: robot parameters (default: the robot file's values)
     Returns:
         Jpinv (..., 3, 2): pseudo-inverse, n x 2 (1/m)
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().pseudo_inverse(q, lam, params=params)
 
@@ -815,7 +815,7 @@ def nullspace_projector(q, lam=0.001, *, params=None):
         params: robot parameters (default: the robot file's values)
     Returns:
         N (..., 3, 3): projector (unitless)
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().nullspace_projector(q, lam, params=params)
 
@@ -829,7 +829,7 @@ def nullspace_projector_static(q, lam=0.001, *, params=None):
         params: robot parameters (default: the robot file's values)
     Returns:
         N (..., 3, 3): projector (unitless)
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().nullspace_projector_static(q, lam, params=params)
 
@@ -905,7 +905,7 @@ def nullspace_damping(q, dq, D_null, lam=0.001, *, params=None):
         params: robot parameters (default: the robot file's values)
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().nullspace_damping(q, dq, D_null, lam, params=params)
 
@@ -921,7 +921,7 @@ def nullspace_damping_static(q, dq, D_null, lam=0.001, *, params=None):
         params: robot parameters (default: the robot file's values)
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().nullspace_damping_static(q, dq, D_null, lam, params=params)
 
@@ -976,7 +976,7 @@ def complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
 
@@ -999,7 +999,7 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
-    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I (dynamic: Jt M^-1 Jt^T + lam^2 I); finite for lam > 0, exact for lam = 0 away from singularities.
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
 

@@ -36,6 +36,13 @@ def _label_lines(arg: Arg) -> list[str]:
     return ["  ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
 
 
+def _trig_text(lowered: Lowered) -> str:
+    if lowered.calls == 0:
+        return "none"
+    how = "sin/cos of each joint angle, sums by angle addition" if lowered.trig == "joint" else "sin/cos of the angle sums"
+    return f"{lowered.calls} sin/cos argument{'s' if lowered.calls > 1 else ''} ({how})"
+
+
 def _shape_text(arg: Arg) -> str:
     if len(arg.shape) == 2:
         return f", row-major {arg.shape[0]} x {arg.shape[1]}"
@@ -71,7 +78,7 @@ class CFunctionPrinter:
     def prototype(self, fn: FunctionSpec) -> str:
         return f"void {self.prefix}_{fn.name}({', '.join(self.parameters(fn))})"
 
-    def doc_lines(self, fn: FunctionSpec, ops_params: int, ops_folded: int) -> list[str]:
+    def doc_lines(self, fn: FunctionSpec, with_params: Lowered, folded: Lowered) -> list[str]:
         lines = [f"{self.prefix}_{fn.name}: {fn.doc}", ""]
         for arg in fn.inputs:
             where = f"{STATE_ARG}->{arg.name}" if arg.in_state else arg.name
@@ -87,8 +94,11 @@ class CFunctionPrinter:
             lines.extend(f"          {line}" for line in _label_lines(arg))
         for reg in fn.regularisers:
             lines.append(f"regularised by {reg.arg}: {reg.how}")
-        lines.append(f"ops: {ops_params} with parameters from p, {ops_folded} with {self.macro}_FOLD_PARAMS "
+        lines.append(f"ops: {with_params.ops} with parameters from p, {folded.ops} with {self.macro}_FOLD_PARAMS "
                      f"(SymPy count_ops after CSE)")
+        trig = _trig_text(with_params)
+        folded_trig = _trig_text(folded)
+        lines.append(f"trig: {trig}" if trig == folded_trig else f"trig: {trig}; folded: {folded_trig}")
         return lines
 
     # body -----------------------------------------------------------------
@@ -153,7 +163,7 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
                 batch_calls.append(f"{arg.name} + {_c_size(arg)} * i")
         functions.append({
             "name": f"{cp.prefix}_{fn.name}",
-            "doc": cp.doc_lines(fn, with_params.ops, folded.ops),
+            "doc": cp.doc_lines(fn, with_params, folded),
             "prototype": cp.prototype(fn),
             "body_params": cp.body(fn, with_params, folded=False),
             "body_folded": cp.body(fn, folded, folded=True),
