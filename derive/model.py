@@ -143,6 +143,10 @@ def derive_model(n: int, log=None) -> Model:
             e["cartesian_impedance"], n_dyn, k.d_null, dq, e["singularity_avoidance"])
         e["complete_control_static"] = control.complete_control(
             e["cartesian_impedance"], n_static, k.d_null, dq, e["singularity_avoidance"])
+        # The report's own 2.5.7 + Task 17: static projector and m = l1 l2 |sin q2|
+        # (sign and regularisation corrected: errata 5 and 8).
+        e["complete_control_report"] = control.complete_control(
+            e["cartesian_impedance"], n_static, k.d_null, dq, e["singularity_avoidance_report"])
 
     with stage("observer"):
         e["momentum_rate"] = observer.momentum_rate(c_, g_, dq, tau, model.tau_ext)

@@ -36,9 +36,11 @@ CONTROLLERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "cartesian_impedance": (("K", "D"), ()),
     "complete_control": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
     "complete_control_static": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
+    "complete_control_report": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
 }
 JOINT_TARGET_CONTROLLERS = ("joint_pd", "joint_pd_uncompensated")
-CARTESIAN_CONTROLLERS = ("cartesian_impedance", "complete_control", "complete_control_static")
+CARTESIAN_CONTROLLERS = ("cartesian_impedance", "complete_control", "complete_control_static",
+                         "complete_control_report")
 DAMPING_DESIGNS = ("sqrt_damping", "symmetric_damping")
 FIGURE_PANELS = ("joints", "torques", "tcp_pose", "tcp_velocity", "tcp_path", "observer", "manipulability")
 

@@ -24,7 +24,8 @@ TABLE_TOL = 0.01                    # Task 7: the report prints two decimals
 UNDERDAMPED_OVERSHOOT_PCT = 5.0     # a response with more overshoot than this is oscillatory
 NO_OVERSHOOT_PCT = 1.0              # ... and with less than this it has none
 SELF_MOTION_SPEED = 0.01            # rad/s: below this the nullspace motion counts as settled
-AVOIDANCE_M_BOUND = 0.03            # Task 17: the exact m stays above this with avoidance
+AVOIDANCE_M_BOUND = 0.03            # Task 17 (exact-measure variant): the exact m stays above this
+REPORT_AVOIDANCE_M_FRACTION = 0.5   # Task 17: with avoidance m_kin = l1 l2 |sin q2| stays above this x threshold
 DETECTION_FRACTION = 0.5            # Tasks 11/12: detected when |tau_hat| reaches half the contact torque
 
 
@@ -378,27 +379,51 @@ def task_16(runs, ctx):
     return out
 
 
+def _wrapped_q2(run: Run) -> np.ndarray:
+    return np.degrees(np.angle(np.exp(1j * run.trajectory.q[:, 1])))
+
+
 def task_17(runs, ctx):
+    """The report's claim on its own law (complete_control_report, m_kin = l1 l2 |sin q2|),
+    then the exact-measure variant (complete_control, m = sqrt(det(Jt Jt^T)))."""
     out = []
-    without, with_ = _by_suffix(runs, "without_singularity_avoidance"), _by_suffix(runs, "_with_singularity_avoidance")
+    without, with_ = (_by_suffix(runs, "task17_without_singularity_avoidance"),
+                      _by_suffix(runs, "task17_with_singularity_avoidance"))
     threshold = with_.gains.m_threshold
-    m_without, m_with = float(without.trajectory.manipulability.min()), float(with_.trajectory.manipulability.min())
-    out.append(_check("min exact m without avoidance vs threshold", [m_without, threshold], "crosses the threshold",
-                      m_without < threshold, "the run without avoidance never gets near the singularity"))
-    out.append(_check(f"min exact m with avoidance (bound {AVOIDANCE_M_BOUND})", m_with,
-                      "keeps away from the singularity", m_with > AVOIDANCE_M_BOUND, f"m drops to {m_with:.3g}"))
-    peak = [float(np.abs(without.trajectory.tau).max()), float(np.abs(with_.trajectory.tau).max())]
-    out.append(_check("peak |tau| (N m) without / with", peak, "-", all(np.isfinite(peak)), "non-finite torque"))
-    q2_end = float(_wrap_deg(np.degrees(with_.trajectory.q[-1, 1])))
-    links = with_.scenario.robot.links
-    report_threshold = 0.25 * float(links[0].length * links[1].length)     # Problem 2.5.5: 25 % of l1 l2
-    m_report = float(with_.trajectory.manipulability_report.min())
-    out.append(_check("with avoidance: final q2 (deg), min l1 l2 |sin q2| (the report's measure) vs half its "
-                      "threshold 0.25 l1 l2", [q2_end, m_report, 0.5 * report_threshold], "keeps away from q2 = 0",
-                      m_report > 0.5 * report_threshold,
-                      "the generated complete_control repels the exact singularity (q2 = q3 = 0 for this arm), "
-                      "not q2 = 0 alone: the report's measure needs a complete_control built on "
-                      "singularity_avoidance_report, which the generated API does not offer"))
+    bound = REPORT_AVOIDANCE_M_FRACTION * threshold
+    q2_without, q2_with = _wrapped_q2(without), _wrapped_q2(with_)
+    mk_without = float(without.trajectory.manipulability_report.min())
+    out.append(_check("without avoidance: min m_kin = l1 l2 |sin q2| (m^2) vs threshold 0.25 l1 l2; min |q2| (deg), "
+                      "final q2 (deg)", [mk_without, threshold, float(np.abs(q2_without).min()), float(q2_without[-1])],
+                      "q2 reaches 0 (m_kin below the threshold)", mk_without < threshold,
+                      "the run without avoidance never gets near q2 = 0"))
+    mk_with = float(with_.trajectory.manipulability_report.min())
+    t_min = float(with_.trajectory.t[with_.trajectory.manipulability_report.argmin()])
+    same_side = bool(np.all(np.sign(q2_with) == np.sign(q2_with[0])))
+    out.append(_check(f"with avoidance: min m_kin (m^2, at t s) vs our bound {REPORT_AVOIDANCE_M_FRACTION:g} x "
+                      "threshold; min |q2| (deg); q2 keeps its sign", [mk_with, t_min, bound,
+                      float(np.abs(q2_with).min()), same_side], "keeps away from q2 = 0",
+                      mk_with >= bound and same_side,
+                      f"m_kin drops to {mk_with:.3g} (bound {bound:.3g})" if mk_with < bound
+                      else "q2 changes sign"))
+    err = float(np.linalg.norm(with_.trajectory.pose[-1, :2] - with_.gains.x_d))
+    out.append(_check("with avoidance: final TCP error (m) (the avoidance acts in the nullspace)", err, 0.0,
+                      err < FINAL_POSITION_TOL_M, f"TCP {err:.3g} m from x_d"))
+    peak = [float(np.abs(without.trajectory.tau).max()), float(np.abs(with_.trajectory.tau).max()),
+            float(np.abs(with_.trajectory.tau_nullspace).max())]
+    out.append(_check("peak |tau| (N m) without / with; with: peak |nullspace part|", peak, "-",
+                      all(np.isfinite(peak)), "non-finite torque"))
+    ex_without, ex_with = (_by_suffix(runs, "task17_exact_measure_without_avoidance"),
+                           _by_suffix(runs, "task17_exact_measure_with_avoidance"))
+    ex_threshold = ex_with.gains.m_threshold
+    m_without, m_with = (float(ex_without.trajectory.manipulability.min()),
+                         float(ex_with.trajectory.manipulability.min()))
+    out.append(_check("exact-measure variant: min exact m without avoidance vs threshold", [m_without, ex_threshold],
+                      "(ours) crosses the threshold", m_without < ex_threshold,
+                      "the run without avoidance never gets near the singularity"))
+    out.append(_check(f"exact-measure variant: min exact m with avoidance (bound {AVOIDANCE_M_BOUND})", m_with,
+                      "(ours) keeps away from the singularity", m_with > AVOIDANCE_M_BOUND,
+                      f"m drops to {m_with:.3g}"))
     return out
 
 

@@ -255,6 +255,10 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_dynamic])
     add("complete_control_static", "As complete_control with the static projector I - Jt^T Jpinv^T (the report's choice).",
         complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_static])
+    if n == 3:
+        add("complete_control_report", "The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| "
+            "(sign of the avoidance term and its regularisation corrected, errata 5 and 8).",
+            complete_inputs, [tau_out(e["complete_control_report"])], [eps_avoid_reg, lam_static])
 
     sigma_out = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True,
                     structure=FORCE)

@@ -533,6 +533,39 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
 /*
+ * arm3_complete_control_report: The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| (sign of the avoidance term and its regularisation corrected, errata 5 and 8).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    k_s: singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
+ * in    m_threshold: manipulability below which avoidance acts (m^2)
+ * in    eps: regulariser added to m^2 (m^4)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 311 with parameters from p, 299 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
  * arm3_observer_init: Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
  *
  * in    q[3]: joint angles (rad)

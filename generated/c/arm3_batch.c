@@ -217,6 +217,14 @@ void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const 
     }
 }
 
+void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
+{
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_complete_control_report(q + 3 * i, dq + 3 * i, x_d + 2 * i, K + 4 * i, D + 4 * i, D_null + 9 * i, k_s[i], m_threshold[i], eps[i], lam[i], p, tau + 3 * i);
+    }
+}
+
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s)
 {
     size_t i;

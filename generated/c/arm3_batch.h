@@ -40,6 +40,7 @@ void arm3_singularity_avoidance_batch(size_t count, const arm3_real *q, const ar
 void arm3_singularity_avoidance_report_batch(size_t count, const arm3_real *q, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
 

@@ -776,6 +776,45 @@ int main(int argc, char **argv)
         {
             arm3_real q[3];
             arm3_real dq[3];
+            arm3_real x_d[2];
+            arm3_real K[4];
+            arm3_real D[4];
+            arm3_real D_null[9];
+            arm3_real k_s[1];
+            arm3_real m_threshold[1];
+            arm3_real eps[1];
+            arm3_real lam[1];
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, x_d, 2, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, k_s, 1, CHECK_POSITIVE, &nonfinite);
+            fill(&rng, m_threshold, 1, CHECK_THRESHOLD, &nonfinite);
+            fill(&rng, eps, 1, CHECK_REGULARISER, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            arm3_complete_control_report(q, dq, x_d, K, D, D_null, k_s[0], m_threshold[0], eps[0], lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_complete_control_report: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
             arm3_observer_state s;
             int nonfinite = 0, bad = 0;
             rng.mode = (int)(next_u64(&rng) % 4);

@@ -1924,6 +1924,159 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     return tau
 
 
+def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=0.001, *, params=None):
+    """The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| (sign of the avoidance term and its regularisation corrected, errata 5 and 8).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        x_d (..., 2): TCP position target [x, y] (m)
+        K (..., 2, 2): Cartesian stiffness (N/m), rows/cols x, y
+        D (..., 2, 2): Cartesian damping (N s/m), rows/cols x, y
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        k_s scalar or (...): singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
+        m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
+        eps scalar or (...): regulariser added to m^2 (m^4)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: robot parameters (default: the robot file's values)
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    params = DEFAULT_PARAMS if params is None else params
+    q = _as_input(q, (3,), 'complete_control_report', 'q')
+    dq = _as_input(dq, (3,), 'complete_control_report', 'dq')
+    x_d = _as_input(x_d, (2,), 'complete_control_report', 'x_d')
+    K = _as_input(K, (2, 2), 'complete_control_report', 'K')
+    D = _as_input(D, (2, 2), 'complete_control_report', 'D')
+    D_null = _as_input(D_null, (3, 3), 'complete_control_report', 'D_null')
+    k_s = _as_input(k_s, (), 'complete_control_report', 'k_s')
+    m_threshold = _as_input(m_threshold, (), 'complete_control_report', 'm_threshold')
+    eps = _as_input(eps, (), 'complete_control_report', 'eps')
+    lam = _as_input(lam, (), 'complete_control_report', 'lam')
+    _warn_if_zero(eps, 'complete_control_report', 'eps')
+    _warn_if_zero(lam, 'complete_control_report', 'lam')
+    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (D_null, 2), (k_s, 0), (m_threshold, 0), (eps, 0), (lam, 0))
+    l1 = params.length[0]
+    l2 = params.length[1]
+    l3 = params.length[2]
+    m1 = params.mass[0]
+    m2 = params.mass[1]
+    m3 = params.mass[2]
+    r1 = params.com[0]
+    r2 = params.com[1]
+    r3 = params.com[2]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    x_d1 = x_d[..., 0]
+    x_d2 = x_d[..., 1]
+    K_1_1 = K[..., 0, 0]
+    K_1_2 = K[..., 0, 1]
+    K_2_1 = K[..., 1, 0]
+    K_2_2 = K[..., 1, 1]
+    D_1_1 = D[..., 0, 0]
+    D_1_2 = D[..., 0, 1]
+    D_2_1 = D[..., 1, 0]
+    D_2_2 = D[..., 1, 1]
+    D_null_1_1 = D_null[..., 0, 0]
+    D_null_1_2 = D_null[..., 0, 1]
+    D_null_1_3 = D_null[..., 0, 2]
+    D_null_2_1 = D_null[..., 1, 0]
+    D_null_2_2 = D_null[..., 1, 1]
+    D_null_2_3 = D_null[..., 1, 2]
+    D_null_3_1 = D_null[..., 2, 0]
+    D_null_3_2 = D_null[..., 2, 1]
+    D_null_3_3 = D_null[..., 2, 2]
+    k_s = k_s
+    m_threshold = m_threshold
+    eps = eps
+    lam = lam
+    _tmp0 = numpy.cos(q1)
+    _tmp1 = numpy.sin(q2)
+    _tmp2 = numpy.cos(q2)
+    _tmp3 = numpy.sin(q1)
+    _tmp4 = numpy.sin(q3)
+    _tmp5 = numpy.cos(q3)
+    _tmp6 = lam**2
+    _tmp7 = l1**2
+    _tmp8 = l2**2
+    _tmp9 = 2.0*_tmp8
+    _tmp10 = l3**2
+    _tmp11 = 3.0*_tmp10
+    _tmp12 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp13 = _tmp12*l2
+    _tmp14 = _tmp3*l1
+    _tmp15 = 2.0*_tmp14
+    _tmp16 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp17 = _tmp12*_tmp5 + _tmp16*_tmp4
+    _tmp18 = _tmp17*l3
+    _tmp19 = _tmp11*_tmp17**2 + _tmp12**2*_tmp9 + _tmp13*_tmp15 + 4.0*_tmp13*_tmp18 + _tmp15*_tmp18 + _tmp3**2*_tmp7
+    _tmp20 = _tmp19 + _tmp6
+    _tmp21 = _tmp0*l1
+    _tmp22 = _tmp16*l2
+    _tmp23 = -_tmp12*_tmp4 + _tmp16*_tmp5
+    _tmp24 = _tmp23*l3
+    _tmp25 = _tmp22 + _tmp24
+    _tmp26 = _tmp21 + _tmp25
+    _tmp27 = _tmp1*_tmp5 + _tmp2*_tmp4
+    _tmp28 = _tmp27*l1*l3
+    _tmp29 = 2.0*_tmp21
+    _tmp30 = _tmp0**2*_tmp7 + _tmp11*_tmp23**2 + _tmp16**2*_tmp9 + 4.0*_tmp22*_tmp24 + _tmp22*_tmp29 + _tmp24*_tmp29
+    _tmp31 = 1.0/(_tmp10*_tmp4**2*_tmp8 + _tmp6*(_tmp19 + _tmp30) + lam**4 + (_tmp28 + _tmp4*l2*l3)**2 + (_tmp1*l1*l2 + _tmp28)**2)
+    _tmp32 = _tmp26*_tmp31
+    _tmp33 = _tmp0*_tmp3*_tmp7 + _tmp11*_tmp17*_tmp23 + _tmp12*_tmp16*_tmp9 + _tmp13*_tmp21 + 2.0*_tmp13*_tmp24 + _tmp14*_tmp22 + _tmp14*_tmp24 + _tmp18*_tmp21 + 2.0*_tmp18*_tmp22
+    _tmp34 = _tmp13 + _tmp18
+    _tmp35 = _tmp14 + _tmp34
+    _tmp36 = -_tmp35
+    _tmp37 = _tmp31*_tmp36
+    _tmp38 = _tmp20*_tmp32 + _tmp33*_tmp37
+    _tmp39 = _tmp30 + _tmp6
+    _tmp40 = _tmp32*_tmp33 + _tmp37*_tmp39
+    _tmp41 = _tmp26*_tmp38 + _tmp36*_tmp40 + (-1.0)
+    _tmp42 = _tmp25*_tmp31
+    _tmp43 = -_tmp34
+    _tmp44 = _tmp31*_tmp43
+    _tmp45 = _tmp20*_tmp42 + _tmp33*_tmp44
+    _tmp46 = _tmp33*_tmp42 + _tmp39*_tmp44
+    _tmp47 = _tmp26*_tmp45 + _tmp36*_tmp46
+    _tmp48 = _tmp24*_tmp31
+    _tmp49 = _tmp18*_tmp31
+    _tmp50 = _tmp20*_tmp48 - _tmp33*_tmp49
+    _tmp51 = _tmp33*_tmp48 - _tmp39*_tmp49
+    _tmp52 = _tmp26*_tmp50 + _tmp36*_tmp51
+    _tmp53 = -_tmp18*dq3 + _tmp36*dq1 + _tmp43*dq2
+    _tmp54 = _tmp24*dq3 + _tmp25*dq2 + _tmp26*dq1
+    _tmp55 = _tmp26 - x_d1
+    _tmp56 = _tmp35 - x_d2
+    _tmp57 = -D_2_1*_tmp53 - D_2_2*_tmp54 - K_2_1*_tmp55 - K_2_2*_tmp56
+    _tmp58 = -D_1_1*_tmp53 - D_1_2*_tmp54 - K_1_1*_tmp55 - K_1_2*_tmp56
+    _tmp59 = _tmp7*_tmp8
+    _tmp60 = _tmp1**2*_tmp59
+    _tmp61 = m_threshold**2
+    _tmp62 = numpy.where(numpy.less(_tmp60, _tmp61), -_tmp1*_tmp2*_tmp59*k_s/(_tmp60 + eps)**2, 0.0*(-_tmp60 + _tmp61))
+    _tmp63 = g0*m2
+    _tmp64 = g0*m3
+    _tmp65 = _tmp23*_tmp64*r3
+    _tmp66 = _tmp16*_tmp63*r2 + _tmp22*_tmp64 + _tmp65
+    _tmp67 = _tmp25*_tmp38 + _tmp40*_tmp43
+    _tmp68 = _tmp25*_tmp45 + _tmp43*_tmp46 + (-1.0)
+    _tmp69 = _tmp25*_tmp50 + _tmp43*_tmp51
+    _tmp70 = -_tmp18*_tmp40 + _tmp24*_tmp38
+    _tmp71 = -_tmp18*_tmp46 + _tmp24*_tmp45
+    _tmp72 = -_tmp18*_tmp51 + _tmp23*_tmp50*l3 + (-1.0)
+    tau = numpy.empty(batch + (3,))
+    tau[..., 0] = _tmp0*g0*m1*r1 + _tmp21*_tmp63 + _tmp21*_tmp64 + _tmp26*_tmp57 + _tmp36*_tmp58 + _tmp47*_tmp62 + _tmp66 + dq1*(D_null_1_1*_tmp41 + D_null_2_1*_tmp47 + D_null_3_1*_tmp52) + dq2*(D_null_1_2*_tmp41 + D_null_2_2*_tmp47 + D_null_3_2*_tmp52) + dq3*(D_null_1_3*_tmp41 + D_null_2_3*_tmp47 + D_null_3_3*_tmp52)
+    tau[..., 1] = _tmp25*_tmp57 + _tmp43*_tmp58 + _tmp62*_tmp68 + _tmp66 + dq1*(D_null_1_1*_tmp67 + D_null_2_1*_tmp68 + D_null_3_1*_tmp69) + dq2*(D_null_1_2*_tmp67 + D_null_2_2*_tmp68 + D_null_3_2*_tmp69) + dq3*(D_null_1_3*_tmp67 + D_null_2_3*_tmp68 + D_null_3_3*_tmp69)
+    tau[..., 2] = -_tmp18*_tmp58 + _tmp24*_tmp57 + _tmp62*_tmp71 + _tmp65 + dq1*(D_null_1_1*_tmp70 + D_null_2_1*_tmp71 + D_null_3_1*_tmp72) + dq2*(D_null_1_2*_tmp70 + D_null_2_2*_tmp71 + D_null_3_2*_tmp72) + dq3*(D_null_1_3*_tmp70 + D_null_2_3*_tmp71 + D_null_3_3*_tmp72)
+    return tau
+
+
 def observer_init(q, dq, *, params=None):
     """Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
 

@@ -95,6 +95,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
 void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
 void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose);
@@ -124,6 +125,7 @@ void arm3_singularity_avoidance_batch(size_t count, const arm3_real *q, const ar
 void arm3_singularity_avoidance_report_batch(size_t count, const arm3_real *q, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
 """
@@ -558,6 +560,36 @@ class Library:
         count = int(numpy.prod(batch, dtype=numpy.int64))
         tau = numpy.empty(batch + (3,), dtype=self.dtype)
         self.lib.arm3_complete_control_static_batch(count, self._ptr(q), self._ptr(dq), self._ptr(x_d), self._ptr(K), self._ptr(D), self._ptr(D_null), self._ptr(k_s), self._ptr(m_threshold), self._ptr(eps), self._ptr(lam), self._params(params), self._ptr(tau))
+        return tau
+
+    def complete_control_report(self, q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=0.001, *, params=None):
+        """The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| (sign of the avoidance term and its regularisation corrected, errata 5 and 8). (one C call per batch; see arm3.py)."""
+        q = _as_input(q, (3,), 'complete_control_report', 'q')
+        dq = _as_input(dq, (3,), 'complete_control_report', 'dq')
+        x_d = _as_input(x_d, (2,), 'complete_control_report', 'x_d')
+        K = _as_input(K, (2, 2), 'complete_control_report', 'K')
+        D = _as_input(D, (2, 2), 'complete_control_report', 'D')
+        D_null = _as_input(D_null, (3, 3), 'complete_control_report', 'D_null')
+        k_s = _as_input(k_s, (), 'complete_control_report', 'k_s')
+        m_threshold = _as_input(m_threshold, (), 'complete_control_report', 'm_threshold')
+        eps = _as_input(eps, (), 'complete_control_report', 'eps')
+        lam = _as_input(lam, (), 'complete_control_report', 'lam')
+        _warn_if_zero(eps, 'complete_control_report', 'eps')
+        _warn_if_zero(lam, 'complete_control_report', 'lam')
+        batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (D_null, 2), (k_s, 0), (m_threshold, 0), (eps, 0), (lam, 0))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        x_d = self._contiguous(x_d, batch, (2,))
+        K = self._contiguous(K, batch, (2, 2))
+        D = self._contiguous(D, batch, (2, 2))
+        D_null = self._contiguous(D_null, batch, (3, 3))
+        k_s = self._contiguous(k_s, batch, ())
+        m_threshold = self._contiguous(m_threshold, batch, ())
+        eps = self._contiguous(eps, batch, ())
+        lam = self._contiguous(lam, batch, ())
+        count = int(numpy.prod(batch, dtype=numpy.int64))
+        tau = numpy.empty(batch + (3,), dtype=self.dtype)
+        self.lib.arm3_complete_control_report_batch(count, self._ptr(q), self._ptr(dq), self._ptr(x_d), self._ptr(K), self._ptr(D), self._ptr(D_null), self._ptr(k_s), self._ptr(m_threshold), self._ptr(eps), self._ptr(lam), self._params(params), self._ptr(tau))
         return tau
 
     def observer_init(self, q, dq, *, params=None):
@@ -1002,6 +1034,29 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
+
+
+def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=0.001, *, params=None):
+    """The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| (sign of the avoidance term and its regularisation corrected, errata 5 and 8).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        x_d (..., 2): TCP position target [x, y] (m)
+        K (..., 2, 2): Cartesian stiffness (N/m), rows/cols x, y
+        D (..., 2, 2): Cartesian damping (N s/m), rows/cols x, y
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        k_s scalar or (...): singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
+        m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
+        eps scalar or (...): regulariser added to m^2 (m^4)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: robot parameters (default: the robot file's values)
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    return _default().complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
 
 
 def observer_init(q, dq, *, params=None):

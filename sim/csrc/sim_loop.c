@@ -128,6 +128,10 @@ static void control(const sim_config *c, const params_t *p, const double *q, con
         GEN(complete_control_static)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam,
                                      p, tau);
         break;
+    case SIM_CTRL_COMPLETE_CONTROL_REPORT:
+        GEN(complete_control_report)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam,
+                                     p, tau);
+        break;
     default:
         for (int i = 0; i < N; ++i) tau[i] = 0.0;
         break;
@@ -160,7 +164,7 @@ static int check_config(const sim_config *c, const sim_record *r, char *message,
         return SIM_BAD_CONFIG;
     }
     if (!(c->dt > 0.0) || c->n_steps < 0 || c->controller < SIM_CTRL_NONE ||
-        c->controller > SIM_CTRL_COMPLETE_CONTROL_STATIC) {
+        c->controller > SIM_CTRL_COMPLETE_CONTROL_REPORT) {
         if (message && len) snprintf(message, len, "config: dt must be > 0, n_steps >= 0, controller known");
         return SIM_BAD_CONFIG;
     }
@@ -239,7 +243,7 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
     for (long k = 0; k < rows; ++k) {
         const double *q = r->q + k * N, *dq = r->dq + k * N;
         double *task = r->tau_task + k * N;
-        if (c->controller == SIM_CTRL_COMPLETE_CONTROL || c->controller == SIM_CTRL_COMPLETE_CONTROL_STATIC)
+        if (c->controller >= SIM_CTRL_COMPLETE_CONTROL)  /* every complete_control* law */
             GEN(cartesian_impedance)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, &p, task);
         else
             memcpy(task, r->tau + k * N, sizeof(double) * N);

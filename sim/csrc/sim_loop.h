@@ -23,7 +23,8 @@ enum sim_controller {
     SIM_CTRL_JOINT_PD_UNCOMPENSATED = 3, /* joint_pd_uncompensated */
     SIM_CTRL_CARTESIAN_IMPEDANCE = 4,  /* cartesian_impedance */
     SIM_CTRL_COMPLETE_CONTROL = 5,     /* complete_control (dynamically consistent N) */
-    SIM_CTRL_COMPLETE_CONTROL_STATIC = 6 /* complete_control_static */
+    SIM_CTRL_COMPLETE_CONTROL_STATIC = 6, /* complete_control_static */
+    SIM_CTRL_COMPLETE_CONTROL_REPORT = 7  /* complete_control_report (static N, m = l1 l2 |sin q2|) */
 };
 
 /* Status codes of sim_run (message says more). */

@@ -1,30 +1,26 @@
-# Task 17: complete control of Problem 2.5.7 with singularity avoidance.
-# Task 17 (scenario unstated in the report, chosen here): Task 8's unreachable
-# target [0, 1.5] pulls the arm straight, into the singularity m = 0. The
-# generated complete_control uses the exact manipulability m = sqrt(det(J J^T));
-# its threshold is 25 % of that measure's maximum over q (0.2927 for this arm,
-# a test checks it), i.e. 0.0732 - the report's "25 % of the maximum", applied
-# to the exact measure. Near m = 0 the exact projector's Gram matrix J M^-1 J^T
-# is singular, so lam = 0.01 damps it; eps = 1e-6 regularises m^2 in U.
-# D_null = 5 I as in Task 16; k_s = 0.01 in U = k_s / (2 (m^2 + eps)).
+# Task 17 reference run: task17_with_singularity_avoidance.yaml (all choices
+# explained there) with k_s = 0, i.e. the report's 2.5.7 with nullspace damping
+# only. From q0 = [-90, -20, 90] deg the transient to x_d = [0.8, 0] m swings q2
+# from -20 deg through 0 and it settles at +1.3 deg, m_kin = l1 l2 |sin q2|
+# far below the threshold 0.25 l1 l2 = 1/36 m^2.
 task: 17
-title: Task 17 without singularity avoidance (k_s = 0)
+title: Task 17 without singularity avoidance (report's 2.5.7, k_s = 0)
 robot: ../../robots/planar3.yaml
-duration: 10.0
+duration: 6.0
 dt: 0.001
-q0_deg: [-90, -45, 0]
+q0_deg: [-90, -20, 90]
 controller:
-  type: complete_control
-  x_d: [0.0, 1.5]
+  type: complete_control_report
+  x_d: [0.8, 0.0]
   K: 40
   D: 15
   D_null: 5
   k_s: 0.0
-  m_threshold: 0.0732
+  m_threshold: 0.027777777777777776
   eps: 1.0e-6
-  lam: 0.01
+  lam: 0.0
 figures: [joints, tcp_path, manipulability]
 report:
   figure: "-"
-  claim: "(reference run) without avoidance the arm stretches into the singularity."
-  stated: {threshold_fraction: 0.25}
+  claim: "(reference run) without avoidance q2 passes through 0 and the arm settles near it."
+  stated: {threshold_fraction_of_l1_l2: 0.25}
