@@ -31,6 +31,16 @@ class Lowered:
     calls: int = 0                                   # libm trig calls (sin and cos of one argument: one)
     trig: str = "direct"                             # direct sin/cos of sums, or "joint" (per-joint sincos)
 
+    def symbols_used(self) -> set[sp.Symbol]:
+        """Every symbol the lowered body reads (inputs and parameters it needs)."""
+        used: set[sp.Symbol] = set()
+        for _, expr in self.temps:
+            used |= expr.free_symbols
+        for out in self.outputs:
+            for x in out:
+                used |= sp.sympify(x).free_symbols
+        return used
+
     @property
     def cost(self) -> int:
         """Weighted cost used to choose the trig form: ops + LIBM_CALL_COST per call."""

@@ -12,11 +12,12 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 
 from .literals import real_literal
+from .shared import SharedPrinting
 
 MAX_PRODUCT_POWER = 4       # x^k for |k| <= 4 as a product; beyond that a pow() call
 
 
-class CPrinter(C99CodePrinter):
+class CPrinter(SharedPrinting, C99CodePrinter):
     """Prints SymPy expressions as C99 over the macros of one generated module."""
 
     def __init__(self, macro_prefix: str):
@@ -29,15 +30,6 @@ class CPrinter(C99CodePrinter):
         if text.startswith("-"):
             return f"(-{self.macro}_LIT({text[1:]}))"
         return f"{self.macro}_LIT({text})"
-
-    def _print_Integer(self, expr):
-        return self._literal(expr)
-
-    def _print_Rational(self, expr):
-        return self._literal(expr)
-
-    def _print_Float(self, expr):
-        return self._literal(expr)
 
     def _print_One(self, expr):
         return self._literal(expr)
@@ -99,17 +91,8 @@ class CPrinter(C99CodePrinter):
         raise ValueError(f"no C printing rule for {expr.func}")
 
     # conditionals -----------------------------------------------------------
-    def _print_Piecewise(self, expr):
-        if expr.args[-1].cond != sp.true:
-            raise ValueError("Piecewise without a default branch")
-        *pieces, (default, _) = expr.args
-        text = self._print(default)
-        for value, cond in reversed(pieces):
-            text = f"(({self._print(cond)}) ? ({self._print(value)}) : ({text}))"
-        return text
-
-    def _print_zero_unless_nan(self, expr):
-        return f"{self._literal(0)}*({self._print(expr.args[0])})"
+    def _select(self, cond, then, otherwise):
+        return f"(({cond}) ? ({then}) : ({otherwise}))"
 
     def _print_Relational(self, expr):
         lhs = self.parenthesize(expr.lhs, precedence(expr))

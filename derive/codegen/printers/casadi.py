@@ -4,27 +4,14 @@ from __future__ import annotations
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from .literals import real_literal
+from .shared import SharedPrinting
 
 
-class CasadiPrinter(PythonCodePrinter):
+class CasadiPrinter(SharedPrinting, PythonCodePrinter):
     """sin/cos/sqrt/fabs from casadi, Piecewise as casadi.if_else."""
 
     def __init__(self):
         super().__init__({"fully_qualified_modules": True, "strict": True})
-
-    def _literal(self, value) -> str:
-        text = real_literal(value)
-        return f"({text})" if text.startswith("-") else text
-
-    def _print_Integer(self, expr):
-        return self._literal(expr)
-
-    def _print_Rational(self, expr):
-        return self._literal(expr)
-
-    def _print_Float(self, expr):
-        return self._literal(expr)
 
     def _function(self, name, expr):
         return f"casadi.{name}({self._print(expr.args[0])})"
@@ -54,14 +41,5 @@ class CasadiPrinter(PythonCodePrinter):
         rhs = self.parenthesize(expr.rhs, 60)
         return f"({lhs} {expr.rel_op} {rhs})"
 
-    def _print_Piecewise(self, expr):
-        if expr.args[-1].cond != sp.true:
-            raise ValueError("Piecewise without a default branch")
-        *pieces, (default, _) = expr.args
-        text = self._print(default)
-        for value, cond in reversed(pieces):
-            text = f"casadi.if_else({self._print(cond)}, {self._print(value)}, {text})"
-        return text
-
-    def _print_zero_unless_nan(self, expr):
-        return f"0.0*({self._print(expr.args[0])})"
+    def _select(self, cond, then, otherwise):
+        return f"casadi.if_else({cond}, {then}, {otherwise})"

@@ -103,12 +103,7 @@ class CFunctionPrinter:
 
     # body -----------------------------------------------------------------
     def body(self, fn: FunctionSpec, lowered: Lowered, folded: bool) -> list[str]:
-        used = set()
-        for _, expr in lowered.temps:
-            used |= expr.free_symbols
-        for out in lowered.outputs:
-            for x in out:
-                used |= sp.sympify(x).free_symbols
+        used = lowered.symbols_used()
         lines = []
         for arg in fn.inputs:
             if arg.is_scalar:

@@ -90,12 +90,7 @@ def _bindings_body(fn: FunctionSpec, robot: str) -> list[str]:
 
 
 def _numpy_body(fn: FunctionSpec, lowered: Lowered, module: ModuleSpec, printer: NumpyPrinter) -> list[str]:
-    used = set()
-    for _, expr in lowered.temps:
-        used |= expr.free_symbols
-    for out in lowered.outputs:
-        for x in out:
-            used |= sp.sympify(x).free_symbols
+    used = lowered.symbols_used()
     lines = []
     for f in module.params:
         if f.symbol in used:

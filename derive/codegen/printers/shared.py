@@ -1,0 +1,41 @@
+"""What every target prints alike: exact literals and nested conditionals.
+
+Each printer mixes this in before its SymPy base class and supplies
+``_select(cond, then, otherwise)``, its target's spelling of a conditional;
+the C printer also overrides ``_literal`` with its scalar-type macro.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from .literals import real_literal
+
+
+class SharedPrinting:
+    def _literal(self, value) -> str:
+        text = real_literal(value)
+        return f"({text})" if text.startswith("-") else text
+
+    def _print_Integer(self, expr):
+        return self._literal(expr)
+
+    def _print_Rational(self, expr):
+        return self._literal(expr)
+
+    def _print_Float(self, expr):
+        return self._literal(expr)
+
+    def _select(self, cond: str, then: str, otherwise: str) -> str:
+        raise NotImplementedError
+
+    def _print_Piecewise(self, expr):
+        if expr.args[-1].cond != sp.true:
+            raise ValueError("Piecewise without a default branch")
+        *pieces, (default, _) = expr.args
+        text = self._print(default)
+        for value, cond in reversed(pieces):
+            text = self._select(self._print(cond), self._print(value), text)
+        return text
+
+    def _print_zero_unless_nan(self, expr):
+        return f"{self._literal(0)}*({self._print(expr.args[0])})"
