@@ -383,6 +383,10 @@ def _wrapped_q2(run: Run) -> np.ndarray:
     return np.degrees(np.angle(np.exp(1j * run.trajectory.q[:, 1])))
 
 
+def _changes_sign(a: np.ndarray) -> bool:
+    return bool(np.any(np.sign(a) != np.sign(a[0])))
+
+
 def task_17(runs, ctx):
     """The report's claim on its own law (complete_control_report, m_kin = l1 l2 |sin q2|),
     then the exact-measure variant (complete_control, m = sqrt(det(Jt Jt^T)))."""
@@ -394,12 +398,13 @@ def task_17(runs, ctx):
     q2_without, q2_with = _wrapped_q2(without), _wrapped_q2(with_)
     mk_without = float(without.trajectory.manipulability_report.min())
     out.append(_check("without avoidance: min m_kin = l1 l2 |sin q2| (m^2) vs threshold 0.25 l1 l2; min |q2| (deg), "
-                      "final q2 (deg)", [mk_without, threshold, float(np.abs(q2_without).min()), float(q2_without[-1])],
+                      "final q2 (deg), q2 changes sign", [mk_without, threshold, float(np.abs(q2_without).min()),
+                                                          float(q2_without[-1]), _changes_sign(q2_without)],
                       "q2 reaches 0 (m_kin below the threshold)", mk_without < threshold,
                       "the run without avoidance never gets near q2 = 0"))
     mk_with = float(with_.trajectory.manipulability_report.min())
     t_min = float(with_.trajectory.t[with_.trajectory.manipulability_report.argmin()])
-    same_side = bool(np.all(np.sign(q2_with) == np.sign(q2_with[0])))
+    same_side = not _changes_sign(q2_with)
     out.append(_check(f"with avoidance: min m_kin (m^2, at t s) vs our bound {REPORT_AVOIDANCE_M_FRACTION:g} x "
                       "threshold; min |q2| (deg); q2 keeps its sign", [mk_with, t_min, bound,
                       float(np.abs(q2_with).min()), same_side], "keeps away from q2 = 0",

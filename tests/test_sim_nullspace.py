@@ -11,7 +11,7 @@ import numpy as np
 
 from sim import analysis
 from sim.model import generated_model
-from sim.verdicts import AVOIDANCE_M_BOUND, SELF_MOTION_SPEED
+from sim.verdicts import AVOIDANCE_M_BOUND, REPORT_AVOIDANCE_M_FRACTION, SELF_MOTION_SPEED
 from sim_helpers import ROOT, run
 
 WITHOUT, DYNAMIC, STATIC = ("task16_without_nullspace_damping", "task16_with_nullspace_damping",
@@ -81,9 +81,84 @@ def test_tcp_path_changes_only_through_velocity_coupling_with_the_dynamic_projec
     assert abs(tcp_s - joint_s) < 0.5, f"static projector: TCP t^{tcp_s:.2f} vs joints t^{joint_s:.2f}"
 
 
-def test_singularity_avoidance_keeps_manipulability_above_its_bound():
-    without = run("task17_without_singularity_avoidance")
-    with_ = run("task17_with_singularity_avoidance")
+REPORT_WITH, REPORT_WITHOUT = "task17_with_singularity_avoidance", "task17_without_singularity_avoidance"
+EXACT_WITH, EXACT_WITHOUT = "task17_exact_measure_with_avoidance", "task17_exact_measure_without_avoidance"
+
+
+def _q2_deg(tr) -> np.ndarray:
+    """q2 wrapped to (-180, 180] deg (m_kin = l1 l2 |sin q2| vanishes at 0 and 180)."""
+    return np.degrees(np.angle(np.exp(1j * tr.q[:, 1])))
+
+
+def _l1_l2(r) -> float:
+    links = r.scenario.robot.links
+    return float(links[0].length * links[1].length)
+
+
+def test_task17_report_threshold_is_a_quarter_of_l1_l2_in_both_runs():
+    for name in (REPORT_WITH, REPORT_WITHOUT):
+        r = run(name, duration=0.01)
+        assert r.gains.controller == "complete_control_report", f"{name}: controller {r.gains.controller}"
+        want = 0.25 * _l1_l2(r)
+        assert abs(r.gains.m_threshold - want) < 1e-15, f"{name}: threshold {r.gains.m_threshold!r} vs 0.25 l1 l2 {want!r}"
+
+
+def test_without_report_avoidance_q2_passes_through_zero_and_m_kin_drops_below_threshold():
+    r = run(REPORT_WITHOUT)
+    tr, threshold = r.trajectory, r.gains.m_threshold
+    assert r.gains.k_s == 0.0, f"reference run has k_s = {r.gains.k_s}"
+    q2 = _q2_deg(tr)
+    assert np.any(np.sign(q2) != np.sign(q2[0])), f"q2 stays on one side: from {q2[0]:.2f} to {q2[-1]:.2f} deg"
+    low = tr.manipulability_report.min()
+    assert low < 0.1 * threshold, f"m_kin only drops to {low:.3g} m^2 (threshold {threshold:.4g})"
+    assert tr.manipulability_report[-1] < threshold, \
+        f"at rest m_kin = {tr.manipulability_report[-1]:.3g} is above the threshold {threshold:.4g}"
+
+
+def test_report_avoidance_keeps_m_kin_above_half_the_threshold_and_q2_on_its_side():
+    r = run(REPORT_WITH)
+    tr = r.trajectory
+    bound = REPORT_AVOIDANCE_M_FRACTION * r.gains.m_threshold
+    k = tr.manipulability_report.argmin()
+    assert tr.manipulability_report[k] >= bound, (
+        f"m_kin drops to {tr.manipulability_report[k]:.4g} m^2 at t = {tr.t[k]:.3f} s (bound {bound:.4g})")
+    q2 = _q2_deg(tr)
+    q2_bound = np.degrees(np.arcsin(bound / _l1_l2(r)))
+    j = np.abs(q2).argmin()
+    assert np.all(np.sign(q2) == np.sign(q2[0])), f"q2 changes sign (from {q2[0]:.2f} deg)"
+    assert abs(q2[j]) > q2_bound, f"|q2| = {abs(q2[j]):.3g} deg at t = {tr.t[j]:.3f} s (bound {q2_bound:.3g} deg)"
+    err = np.linalg.norm(tr.pose[-1, :2] - r.gains.x_d)
+    assert err < 1e-3, f"the TCP ends {err:.3g} m from x_d: avoidance disturbs the task"
+    assert np.all(np.isfinite(tr.tau)) and np.abs(tr.tau).max() < 100, \
+        f"torque peaks at {np.abs(tr.tau).max():.3g} N m"
+
+
+def test_report_avoidance_with_a_tenth_of_k_s_misses_the_bound():
+    """The bound discriminates: k_s = 1e-4 (the YAML's comment) lets m_kin below half the threshold."""
+    r = run(REPORT_WITH, controller={"k_s": 1e-4})
+    bound = REPORT_AVOIDANCE_M_FRACTION * r.gains.m_threshold
+    low = r.trajectory.manipulability_report.min()
+    assert r.gains.k_s == 1e-4 and low < bound, f"k_s = {r.gains.k_s}: m_kin min {low:.4g} (bound {bound:.4g})"
+
+
+def test_complete_control_report_in_the_loop_equals_the_generated_numpy_law():
+    """The C loop dispatches to complete_control_report: its torques, with avoidance active
+    on some rows, equal the generated numpy module's law on the same measurements."""
+    r = run(REPORT_WITH)
+    tr, g = r.trajectory, r.gains
+    active = tr.manipulability_report < g.m_threshold
+    assert active.sum() > 10, f"avoidance active on only {active.sum()} rows"
+    want = _numpy_model().complete_control_report(tr.q_meas, tr.dq_meas, g.x_d, g.K, g.D, g.D_null,
+                                                   g.k_s, g.m_threshold, g.eps, g.lam)
+    diff = np.abs(tr.tau - want)
+    k, i = np.unravel_index(diff.argmax(), diff.shape)
+    assert diff.max() < 1e-9 * max(1.0, np.abs(want).max()), (
+        f"tau[{k}, {i}] = {tr.tau[k, i]:.12g} (C loop) vs {want[k, i]:.12g} (numpy) at t = {tr.t[k]:.3f} s")
+
+
+def test_exact_measure_avoidance_keeps_exact_manipulability_above_its_bound():
+    without = run(EXACT_WITHOUT)
+    with_ = run(EXACT_WITH)
     threshold = with_.gains.m_threshold
     low = without.trajectory.manipulability.min()
     assert low < 0.1 * threshold, f"without avoidance m only drops to {low:.3g} (threshold {threshold})"
@@ -94,9 +169,9 @@ def test_singularity_avoidance_keeps_manipulability_above_its_bound():
         f"avoidance torque peaks at {np.abs(with_.trajectory.tau).max():.3g} N m"
 
 
-def test_task17_threshold_is_a_quarter_of_the_exact_manipulabilitys_maximum():
-    """m_threshold = 0.0732 in the scenario files: 25 % of max_q m(q) (m does not depend on q1)."""
-    r = run("task17_with_singularity_avoidance", duration=0.01)
+def test_exact_measure_threshold_is_a_quarter_of_the_exact_manipulabilitys_maximum():
+    """m_threshold = 0.0732 in the exact-measure files: 25 % of max_q m(q) (m does not depend on q1)."""
+    r = run(EXACT_WITH, duration=0.01)
     model = generated_model(r.scenario.robot)
     q2, q3 = np.meshgrid(np.linspace(-np.pi, np.pi, 721), np.linspace(-np.pi, np.pi, 721))
     grid = np.column_stack([np.zeros(q2.size), q2.ravel(), q3.ravel()])

@@ -18,8 +18,9 @@
 #   where it switches on (the report's piecewise U).
 # - eps = 1e-6 m^4 (the report's 1e-6, moved to m_kin^2 so it is finite for
 #   both signs of sin q2); it matters only for |sin q2| < ~0.1.
-# - lam = 0: the report's exact static projector; the exact m stays >= 0.21, so
-#   J J^T (det = m^2 >= 0.04 m^4) is well conditioned.
+# - lam = 1e-3 m (the generated default): keeps J J^T + lam^2 I invertible at
+#   any q; here the exact m stays >= 0.21 (det J J^T >= 0.04 m^4), so lam^2 =
+#   1e-6 m^2 barely moves the projector (lam = 0 gives the same min m_kin).
 # - K = 40 I, D = 15 I (Task 8's gains), D_null = 5 I (Task 16's).
 # - dt = 1 ms: the same run at 0.1 ms gives min m_kin within 1e-5 m^2.
 task: 17
@@ -37,7 +38,7 @@ controller:
   k_s: 1.0e-3
   m_threshold: 0.027777777777777776
   eps: 1.0e-6
-  lam: 0.0
+  lam: 1.0e-3
 figures: [joints, tcp_path, manipulability]
 report:
   figure: "-"

@@ -18,7 +18,7 @@ controller:
   k_s: 0.0
   m_threshold: 0.027777777777777776
   eps: 1.0e-6
-  lam: 0.0
+  lam: 1.0e-3
 figures: [joints, tcp_path, manipulability]
 report:
   figure: "-"
