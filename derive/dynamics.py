@@ -10,7 +10,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .kinematics import absolute_angles, com_position
-from .simplify import planar_trigsimp, planar_trigsimp_matrix, symbolic_solve
+from .simplify import planar_trigsimp_matrix, symbolic_solve
 from .symbols import RobotSymbols
 
 
@@ -35,8 +35,9 @@ def potential_energy(q: sp.Matrix, p: RobotSymbols) -> sp.Expr:
     return sp.expand(sum((p.mass[i] * p.gravity * com_position(q, p, i)[1] for i in range(p.n)), sp.Integer(0)))
 
 
-def lagrangian(q: sp.Matrix, dq: sp.Matrix, p: RobotSymbols) -> sp.Expr:
-    return kinetic_energy(q, dq, p) - potential_energy(q, p)
+def lagrangian(kinetic: sp.Expr, potential: sp.Expr) -> sp.Expr:
+    """L = T - V."""
+    return kinetic - potential
 
 
 def mass_matrix(kinetic: sp.Expr, dq: sp.Matrix) -> sp.Matrix:

@@ -102,7 +102,7 @@ def derive_model(n: int, log=None) -> Model:
     with stage("dynamics"):
         e["kinetic_energy"] = dynamics.kinetic_energy(q, dq, p)
         e["potential_energy"] = dynamics.potential_energy(q, p)
-        e["lagrangian"] = e["kinetic_energy"] - e["potential_energy"]
+        e["lagrangian"] = dynamics.lagrangian(e["kinetic_energy"], e["potential_energy"])
         e["mass_matrix"] = dynamics.mass_matrix(e["kinetic_energy"], dq)
         e["coriolis_matrix"] = dynamics.coriolis_matrix(e["mass_matrix"], q, dq)
         e["gravity_torque"] = dynamics.gravity_torque(e["potential_energy"], q)

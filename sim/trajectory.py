@@ -57,7 +57,6 @@ class Trajectory:
 
     def columns(self) -> list[tuple[str, np.ndarray]]:
         """(name, column) in CSV order: t, q, dq, then tau, TCP, observer and the rest."""
-        n = self.dof
         cols: list[tuple[str, np.ndarray]] = [("t", self.t)]
 
         def add(prefix: str, arr: np.ndarray, names=None):

@@ -13,7 +13,6 @@ from ..cse import Lowered
 from ..printers.literals import real_literal
 from ..printers.numpy import NumpyPrinter
 from ..spec import Arg, FunctionSpec, ModuleSpec
-from .c import CFunctionPrinter
 
 TEMPLATES = (
     ("python/module.py.j2", "python/{robot}.py"),
@@ -111,7 +110,6 @@ def _numpy_body(fn: FunctionSpec, lowered: Lowered, module: ModuleSpec, printer:
 
 def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> dict:
     printer = NumpyPrinter()
-    cp = CFunctionPrinter(module)
     functions = []
     for fn in module.functions:
         with_params, _ = lowered[fn.name]
