@@ -1,15 +1,18 @@
 """The emission pipeline's own facts: the chain rewrite before CSE is an exact
-identity, the op count of M + C dq + g meets the issue's target, and CSE
+identity, the op count of M + C dq + g meets the issue's target, the trig
+plan reuses the sums a function needs, common factors stay exact, and CSE
 temporaries are numbered in evaluation order."""
 from __future__ import annotations
 
 import re
+import sys
 
 import pytest
 import sympy as sp
 
 import codegen_helpers as h
-from derive.codegen.cse import lower
+from derive.codegen.cse import CommonFactors, lower
+from derive.codegen.trig import joint_trig, plan_splits, requested_sums
 from derive.codegen.structure import restructure
 
 OP_TARGET = 60          # issue 3: M + C dq + g of the report's arm after CSE
@@ -35,11 +38,49 @@ def test_chain_rewrite_of_every_flagged_output_equals_the_derivation(robot_file)
     assert checked >= 4 * module.n, f"only {checked} entries carry a chain rewrite"
 
 
-def test_mass_coriolis_gravity_of_the_report_arm_needs_at_most_60_ops_folded_with_direct_trig():
+def test_mass_coriolis_gravity_as_emitted_takes_at_most_60_ops_counted_as_printed_and_as_compiled():
+    """The emitted form (per-joint sincos), folded: SymPy count_ops with each
+    literal counted once, and GCC's own count of the compiled C."""
     module = h.module_spec(h.ARM3)
     fn = next(f for f in module.functions if f.name == "mass_coriolis_gravity")
-    ops = lower(fn, module, fold=True, trig="direct").ops
-    assert ops <= OP_TARGET, f"M + C dq + g takes {ops} ops after CSE with folded parameters (target {OP_TARGET})"
+    kept = lower(fn, module, fold=True)
+    assert kept.trig == "joint" and kept.calls == 3, f"emitted with {kept.trig} trig, {kept.calls} sin/cos arguments"
+    assert kept.printed_ops <= OP_TARGET, (
+        f"M + C dq + g takes {kept.printed_ops} ops as printed (SymPy count_ops {kept.ops}), target {OP_TARGET}")
+    sys.path.insert(0, str(h.ROOT / "benchmarks" / "codegen"))
+    from op_counts import compiled_ops
+    arith, calls = compiled_ops(h.GENERATED / "c" / "arm3.c", "arm3_mass_coriolis_gravity")
+    assert calls == 3 and arith + calls <= OP_TARGET, (
+        f"gcc -O2 emits {arith} arithmetic operations and {calls} math calls for M + C dq + g (target {OP_TARGET})")
+
+
+def test_trig_plan_builds_cos_q123_from_q1_and_q2_plus_q3_when_m_needs_those():
+    """cos(q1+q2+q3) = cos q1 cos(q2+q3) - sin q1 sin(q2+q3) reuses the sum M
+    and C dq need; peeling off q3 would need sin(q1+q2), which nothing else uses."""
+    q1, q2, q3 = sp.symbols("q1 q2 q3", real=True)
+    outputs = [(sp.cos(q2 + q3), sp.sin(q2 + q3), sp.cos(q1 + q2), sp.cos(q1 + q2 + q3))]
+    split = plan_splits(requested_sums(outputs[0]))
+    assert set(split[q1 + q2 + q3]) == {q1, q2 + q3}, f"split of q1+q2+q3: {split[q1 + q2 + q3]}"
+    rewritten, definitions = joint_trig(outputs)
+    assert len(definitions) == 6, f"{len(definitions)} placeholder definitions (3 sums x sin, cos)"
+    table = dict(definitions)
+    point = {q1: sp.Rational(3, 10), q2: sp.Rational(-7, 10), q3: sp.Rational(11, 10)}
+    for orig, new in zip(outputs[0], rewritten[0]):
+        value = new
+        for _ in range(3):
+            value = value.xreplace(table)
+        assert abs(sp.N((value - orig).subs(point), 30)) < 1e-25, f"{new} != {orig}"
+
+
+def test_common_factor_pass_keeps_the_value_and_saves_one_multiply_per_merged_term():
+    a, b, c, d = sp.symbols("a b c d", real=True)
+    factor = CommonFactors()
+    expr = a / 6 + b / 6 - c / 6 + 3 * d
+    out = factor(expr)
+    assert len(factor.temps) == 1, f"temporaries {factor.temps}"
+    (t, definition), = factor.temps
+    assert sp.expand(out.xreplace({t: definition}) - expr) == 0, f"{out} with {t} = {definition} != {expr}"
+    assert sp.count_ops(out) + sp.count_ops(definition) == sp.count_ops(expr) - 2, (out, definition)
 
 
 @pytest.mark.parametrize("fold", [False, True], ids=["params", "folded"])

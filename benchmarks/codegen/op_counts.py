@@ -11,12 +11,16 @@ precomputed) are listed too.
 """
 from __future__ import annotations
 
+import re
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import sympy as sp
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
 
 from derive import derive_model, load_robot  # noqa: E402
 from derive.codegen.cse import lower  # noqa: E402
@@ -34,6 +38,28 @@ def parameter_only_ops(lowered, params: set) -> int:
             pure.add(sym)
             total += sp.count_ops(expr)
     return total
+
+
+GIMPLE_ARITH = re.compile(r"^\s*\S+ = (-\S+|\S+ [-+*/] \S+);$")
+GIMPLE_CALL = re.compile(r"^\s*\S+ = (__builtin_\w+|sinf?|cosf?|sqrtf?|sincosf?) \(")
+
+
+def compiled_ops(source: Path, function: str, fold: bool = True) -> tuple[int, int]:
+    """(arithmetic operations, math calls) of one function as GCC emits it:
+    counted in GCC's optimised GIMPLE at -O2 (scalar, no vectoriser), after
+    its own CSE and its sin+cos -> sincos fusion; an independent count of
+    the generated C, not of our SymPy trees."""
+    with tempfile.TemporaryDirectory() as tmp:
+        dump = Path(tmp) / "dump.txt"
+        flags = ["-DARM3_FOLD_PARAMS"] if fold else []
+        subprocess.run(["gcc", "-std=c99", "-O2", "-fno-tree-vectorize", *flags,
+                        f"-fdump-tree-optimized={dump}", f"-I{source.parent}", "-c", str(source),
+                        "-o", str(Path(tmp) / "out.o")], check=True)
+        lines = dump.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f";; Function {function} "))
+    end = next(i for i in range(start, len(lines)) if lines[i] == "}")
+    body = lines[start:end]
+    return sum(bool(GIMPLE_ARITH.match(x)) for x in body), sum(bool(GIMPLE_CALL.match(x)) for x in body)
 
 
 def main(robot_file: str) -> None:
@@ -59,6 +85,13 @@ def main(robot_file: str) -> None:
     kept = lower(fn, module, fold=True)
     print(f"\nM + C dq + g (mass_coriolis_gravity), folded: {direct.ops} ops with direct trig ({direct.calls} sin/cos "
           f"arguments), {kept.ops} ops as emitted ({kept.trig} trig, {kept.calls} arguments); target <= 60")
+    print(f"  counting each literal once, as the C source prints it: {kept.printed_ops} ops as emitted "
+          f"({direct.printed_ops} with direct trig)")
+    source = ROOT / "generated" / "c" / f"{robot.name}.c"
+    if robot.name == "arm3" and source.exists():
+        arith, calls = compiled_ops(source, "arm3_mass_coriolis_gravity")
+        print(f"  compiled (gcc -O2 GIMPLE of generated/c/arm3.c, ARM3_FOLD_PARAMS): {arith} arithmetic operations "
+              f"+ {calls} math calls = {arith + calls}")
     print("references from the issue: SymPy simplify + CSE 67, sympy.physics.mechanics 102 (M and forcing), "
           "SymForce default 253")
 

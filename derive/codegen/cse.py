@@ -28,6 +28,7 @@ class Lowered:
     temps: tuple[tuple[sp.Symbol, sp.Expr], ...]
     outputs: tuple[tuple[sp.Expr, ...], ...]        # one tuple per output Arg, row-major
     ops: int                                         # sympy count_ops over temps + outputs
+    printed_ops: int                                 # the same with each literal one constant, as printed
     calls: int = 0                                   # libm trig calls (sin and cos of one argument: one)
     trig: str = "direct"                             # direct sin/cos of sums, or "joint" (per-joint sincos)
 
@@ -52,6 +53,18 @@ def count_ops(temps, outputs) -> int:
     return total + sum(sp.count_ops(x) for out in outputs for x in out)
 
 
+def count_printed_ops(temps, outputs) -> int:
+    """count_ops with every non-integer rational as the one literal the printers
+    emit: SymPy counts 5/9 as a division and 981*x/200 as two operations,
+    while the C source has 0.5555555555555556 and 4.905*x."""
+    cache: dict = {}
+
+    def as_literal(node):
+        return sp.Float(node, 17) if node.is_Rational and not node.is_Integer else node
+    floated = [(sym, rebuild(v, as_literal, cache)) for sym, v in temps]
+    return count_ops(floated, [tuple(rebuild(sp.sympify(x), as_literal, cache) for x in out) for out in outputs])
+
+
 def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = "direct") -> Lowered:
     """CSE over every entry of every output at once.
 
@@ -65,6 +78,10 @@ def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = 
     temps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_cse", cls=sp.Dummy, real=True), order="none")
     bound = list(temps) + [(sym, red) for (sym, _), red in zip(definitions, reduced[:len(definitions)])]
     reduced = reduced[len(definitions):]
+    factored = CommonFactors()
+    bound = [(sym, factored(expr)) for sym, expr in bound]
+    reduced = [factored(sp.sympify(x)) for x in reduced]
+    bound = bound + factored.temps
     ordered = _dependency_order(_reachable(bound, reduced))
     names = {sym: sp.Symbol(f"_tmp{k}", real=True) for k, (sym, _) in enumerate(ordered)}
     temps = tuple((names[sym], expr.xreplace(names)) for sym, expr in ordered)
@@ -73,7 +90,39 @@ def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = 
         grouped.append(tuple(sp.sympify(x).xreplace(names) for x in reduced[i:i + len(out)]))
         i += len(out)
     calls = libm_calls([e for _, e in temps] + [x for out in grouped for x in out])
-    return Lowered(temps, tuple(grouped), count_ops(temps, grouped), calls, trig)
+    return Lowered(temps, tuple(grouped), count_ops(temps, grouped), count_printed_ops(temps, grouped), calls, trig)
+
+
+class CommonFactors:
+    """c*a + c*b + .. -> c*t with a new temporary t = a + b + .. (one multiply
+    instead of one per term; c rational, a minus sign goes into t). CSE
+    leaves these because SymPy distributes a number over a sum, so the sum
+    must become a temporary to stay factored."""
+
+    def __init__(self):
+        self.temps: list[tuple[sp.Symbol, sp.Expr]] = []
+        self.cache: dict = {}
+
+    def __call__(self, expr: sp.Expr) -> sp.Expr:
+        return rebuild(expr, self._factor_add, self.cache)
+
+    def _factor_add(self, node: sp.Basic) -> sp.Basic:
+        if not node.is_Add:
+            return node
+        groups: dict[sp.Rational, list[sp.Expr]] = {}
+        for term in node.args:
+            coeff, rest = term.as_coeff_Mul()
+            if coeff.is_Rational and abs(coeff) != 1 and not rest.is_Number:
+                groups.setdefault(abs(coeff), []).append(term)
+        merged = {c: terms for c, terms in groups.items() if len(terms) > 1}
+        if not merged:
+            return node
+        kept = [t for t in node.args if not any(t in terms for terms in merged.values())]
+        for c, terms in sorted(merged.items(), key=lambda item: item[0]):
+            t = sp.Dummy(f"f{len(self.temps)}", real=True)
+            self.temps.append((t, sp.Add(*[term / c for term in terms])))
+            kept.append(c * t)
+        return sp.Add(*kept)
 
 
 def _reachable(bound: list, roots: list) -> list:

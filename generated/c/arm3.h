@@ -47,7 +47,7 @@ typedef struct {
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   pose[3]: TCP pose
  *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
- * ops: 18 with parameters from p, 18 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 18 with parameters from p, 14 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 18 / 14 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
@@ -62,7 +62,7 @@ void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
  *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
  *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
  *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
- * ops: 21 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 21 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 21 / 21 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
@@ -79,7 +79,7 @@ void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
  *           [0] d/dt dx/dq1  [1] d/dt dx/dq2  [2] d/dt dx/dq3
  *           [3] d/dt dy/dq1  [4] d/dt dy/dq2  [5] d/dt dy/dq3
  *           [6] d/dt dphi/dq1  [7] d/dt dphi/dq2  [8] d/dt dphi/dq3
- * ops: 41 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 41 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 41 / 39 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_jacobian_dot(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Jdot[9]);
@@ -94,7 +94,7 @@ void arm3_jacobian_dot(const arm3_real q[3], const arm3_real dq[3], const arm3_p
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   velocity[3]: TCP velocity
  *           [0] dx (m/s)  [1] dy (m/s)  [2] dphi (rad/s)
- * ops: 31 with parameters from p, 31 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 31 with parameters from p, 31 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 31 / 31 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_tcp_velocity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real velocity[3]);
@@ -109,7 +109,7 @@ void arm3_tcp_velocity(const arm3_real q[3], const arm3_real dq[3], const arm3_p
  *           [0] M(1,1)  [1] M(1,2)  [2] M(1,3)
  *           [3] M(2,1)  [4] M(2,2)  [5] M(2,3)
  *           [6] M(3,1)  [7] M(3,2)  [8] M(3,3)
- * ops: 46 with parameters from p, 24 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 45 with parameters from p, 24 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 45 / 20 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9]);
@@ -126,7 +126,7 @@ void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9]
  *           [0] C(1,1)  [1] C(1,2)  [2] C(1,3)
  *           [3] C(2,1)  [4] C(2,2)  [5] C(2,3)
  *           [6] C(3,1)  [7] C(3,2)  [8] C(3,3)
- * ops: 46 with parameters from p, 34 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 46 with parameters from p, 34 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 46 / 34 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real C[9]);
@@ -141,7 +141,7 @@ void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   c[3]: C(q, dq) dq (N m)
  *           [0] c1  [1] c2  [2] c3
- * ops: 34 with parameters from p, 27 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 34 with parameters from p, 26 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 34 / 26 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3]);
@@ -154,7 +154,7 @@ void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   g[3]: gravity torque (N m)
  *           [0] g1  [1] g2  [2] g3
- * ops: 22 with parameters from p, 13 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 22 with parameters from p, 13 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 22 / 10 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g[3]);
@@ -175,7 +175,7 @@ void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g
  *           [0] c1  [1] c2  [2] c3
  * out   g[3]: gravity torque (N m)
  *           [0] g1  [1] g2  [2] g3
- * ops: 92 with parameters from p, 66 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 88 with parameters from p, 62 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 88 / 55 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
@@ -190,7 +190,7 @@ void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], con
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   momentum[3]: generalised momentum (N m s)
  *           [0] momentum1  [1] momentum2  [2] momentum3
- * ops: 54 with parameters from p, 38 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 54 with parameters from p, 37 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 54 / 34 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
@@ -207,7 +207,7 @@ void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_param
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   ddq[3]: joint accelerations (rad/s^2)
  *           [0] ddq1  [1] ddq2  [2] ddq3
- * ops: 166 with parameters from p, 125 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 161 with parameters from p, 122 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 161 / 115 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
@@ -220,7 +220,7 @@ void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const ar
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   m[1]: manipulability (m^2)
  *           [0] m
- * ops: 26 with parameters from p, 20 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 26 with parameters from p, 20 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 25 / 19 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_manipulability(const arm3_real q[3], const arm3_params *p, arm3_real m[1]);
@@ -233,7 +233,7 @@ void arm3_manipulability(const arm3_real q[3], const arm3_params *p, arm3_real m
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   m[1]: manipulability (m^2)
  *           [0] m
- * ops: 4 with parameters from p, 3 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 4 with parameters from p, 3 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 4 / 3 counting each literal once, as printed
  * trig: 1 sin/cos argument (sin/cos of the angle sums)
  */
 void arm3_manipulability_report(const arm3_real q[3], const arm3_params *p, arm3_real m[1]);
@@ -248,7 +248,7 @@ void arm3_manipulability_report(const arm3_real q[3], const arm3_params *p, arm3
  * out   grad[3]: gradient (m^2/rad)
  *           [0] grad1  [1] grad2  [2] grad3
  * regularised by eps: differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0
- * ops: 53 with parameters from p, 48 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 53 with parameters from p, 48 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 51 / 43 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_manipulability_gradient(const arm3_real q[3], arm3_real eps, const arm3_params *p, arm3_real grad[3]);
@@ -265,7 +265,7 @@ void arm3_manipulability_gradient(const arm3_real q[3], arm3_real eps, const arm
  *           [2] Jpinv(2,x)  [3] Jpinv(2,y)
  *           [4] Jpinv(3,x)  [5] Jpinv(3,y)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 140 with parameters from p, 138 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 139 with parameters from p, 138 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 139 / 130 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_pseudo_inverse(const arm3_real q[3], arm3_real lam, const arm3_params *p, arm3_real Jpinv[6]);
@@ -282,7 +282,7 @@ void arm3_pseudo_inverse(const arm3_real q[3], arm3_real lam, const arm3_params 
  *           [3] N(2,1)  [4] N(2,2)  [5] N(2,3)
  *           [6] N(3,1)  [7] N(3,2)  [8] N(3,3)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 215 with parameters from p, 190 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 213 with parameters from p, 190 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 213 / 186 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_projector(const arm3_real q[3], arm3_real lam, const arm3_params *p, arm3_real N[9]);
@@ -299,7 +299,7 @@ void arm3_nullspace_projector(const arm3_real q[3], arm3_real lam, const arm3_pa
  *           [3] N(2,1)  [4] N(2,2)  [5] N(2,3)
  *           [6] N(3,1)  [7] N(3,2)  [8] N(3,3)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 176 with parameters from p, 174 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 175 with parameters from p, 174 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 175 / 166 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_projector_static(const arm3_real q[3], arm3_real lam, const arm3_params *p, arm3_real N[9]);
@@ -312,7 +312,7 @@ void arm3_nullspace_projector_static(const arm3_real q[3], arm3_real lam, const 
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 22 with parameters from p, 13 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 22 with parameters from p, 13 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 22 / 10 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_gravity_compensation(const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
@@ -337,7 +337,7 @@ void arm3_gravity_compensation(const arm3_real q[3], const arm3_params *p, arm3_
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 70 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 70 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 70 / 52 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_joint_pd(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
@@ -362,7 +362,7 @@ void arm3_joint_pd(const arm3_real q[3], const arm3_real dq[3], const arm3_real 
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 39 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 39 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 39 / 39 counting each literal once, as printed
  * trig: none
  */
 void arm3_joint_pd_uncompensated(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
@@ -385,7 +385,7 @@ void arm3_joint_pd_uncompensated(const arm3_real q[3], const arm3_real dq[3], co
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 77 with parameters from p, 68 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 77 with parameters from p, 68 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 77 / 65 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_cartesian_impedance(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_params *p, arm3_real tau[3]);
@@ -406,7 +406,7 @@ void arm3_cartesian_impedance(const arm3_real q[3], const arm3_real dq[3], const
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 269 with parameters from p, 244 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 267 with parameters from p, 244 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 267 / 240 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -427,7 +427,7 @@ void arm3_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const a
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 231 with parameters from p, 229 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 230 with parameters from p, 229 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 230 / 221 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -444,7 +444,7 @@ void arm3_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], 
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * ops: 60 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 60 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 60 / 51 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
@@ -461,7 +461,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * ops: 19 with parameters from p, 16 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 19 with parameters from p, 16 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 19 / 16 counting each literal once, as printed
  * trig: 1 sin/cos argument (sin/cos of the angle sums)
  */
 void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
@@ -494,7 +494,7 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 390 with parameters from p, 353 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 388 with parameters from p, 353 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 388 / 342 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -527,7 +527,7 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 339 with parameters from p, 328 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 338 with parameters from p, 328 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 338 / 313 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -560,7 +560,7 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 311 with parameters from p, 299 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 310 with parameters from p, 299 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 310 / 288 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -577,7 +577,7 @@ void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], c
  *           [0] sigma1  [1] sigma2  [2] sigma3
  * out   s->tau_hat[3]: external torque estimate (N m)
  *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
- * ops: 54 with parameters from p, 38 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 54 with parameters from p, 37 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 54 / 34 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
@@ -605,7 +605,7 @@ void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_
  *           [0] sigma1  [1] sigma2  [2] sigma3
  * out   s->tau_hat[3]: external torque estimate (N m)
  *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
- * ops: 200 with parameters from p, 147 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 194 with parameters from p, 143 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 194 / 137 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);

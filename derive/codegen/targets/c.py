@@ -95,7 +95,8 @@ class CFunctionPrinter:
         for reg in fn.regularisers:
             lines.append(f"regularised by {reg.arg}: {reg.how}")
         lines.append(f"ops: {with_params.ops} with parameters from p, {folded.ops} with {self.macro}_FOLD_PARAMS "
-                     f"(SymPy count_ops after CSE)")
+                     f"(SymPy count_ops after CSE); {with_params.printed_ops} / {folded.printed_ops} "
+                     f"counting each literal once, as printed")
         trig = _trig_text(with_params)
         folded_trig = _trig_text(folded)
         lines.append(f"trig: {trig}" if trig == folded_trig else f"trig: {trig}; folded: {folded_trig}")
