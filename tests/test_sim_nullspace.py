@@ -81,6 +81,17 @@ def test_tcp_path_changes_only_through_velocity_coupling_with_the_dynamic_projec
     assert abs(tcp_s - joint_s) < 0.5, f"static projector: TCP t^{tcp_s:.2f} vs joints t^{joint_s:.2f}"
 
 
+def test_erratum_12_task16_tcp_paths_with_and_without_nullspace_damping_differ_by_centimetres():
+    """The report: damping 'without interfering with the desired objectives'. Each
+    instant, yes (test above); over its 1.6 m transient, the TCP paths part by cm."""
+    base, damped = run(WITHOUT).trajectory, run(DYNAMIC).trajectory
+    diff = np.linalg.norm(damped.pose[:, :2] - base.pose[:, :2], axis=1)
+    k = diff.argmax()
+    assert diff[k] > 0.05, f"TCP paths differ by only {diff[k] * 1e3:.2f} mm (at t = {damped.t[k]:.2f} s)"
+    end = np.linalg.norm(damped.pose[-1, :2] - base.pose[-1, :2])
+    assert end < 1e-3, f"both runs should still end at x_d; their TCPs end {end * 1e3:.2f} mm apart"
+
+
 REPORT_WITH, REPORT_WITHOUT = "task17_with_singularity_avoidance", "task17_without_singularity_avoidance"
 EXACT_WITH, EXACT_WITHOUT = "task17_exact_measure_with_avoidance", "task17_exact_measure_without_avoidance"
 
