@@ -62,6 +62,19 @@ def compiled_ops(source: Path, function: str, fold: bool = True) -> tuple[int, i
     return sum(bool(GIMPLE_ARITH.match(x)) for x in body), sum(bool(GIMPLE_CALL.match(x)) for x in body)
 
 
+def simplify_cse_reference(module, fn) -> tuple[int, int]:
+    """The issue's 'quick SymPy simplify + CSE' pipeline on the same folded
+    M, C dq, g: simplify each entry, one cse, count_ops (exact literals, and
+    with the literals as floats)."""
+    values = module.param_values
+    entries = [sp.simplify(sp.sympify(v).xreplace(values)) for out in fn.outputs for v in out.values]
+    counts = []
+    for exprs in (entries, [sp.N(e) for e in entries]):
+        temps, reduced = sp.cse(exprs)
+        counts.append(sum(sp.count_ops(v) for _, v in temps) + sum(sp.count_ops(r) for r in reduced))
+    return counts[0], counts[1]
+
+
 def main(robot_file: str) -> None:
     robot = load_robot(robot_file)
     module = build_spec(derive_model(robot.dof), robot)
@@ -92,6 +105,9 @@ def main(robot_file: str) -> None:
         arith, calls = compiled_ops(source, "arm3_mass_coriolis_gravity")
         print(f"  compiled (gcc -O2 GIMPLE of generated/c/arm3.c, ARM3_FOLD_PARAMS): {arith} arithmetic operations "
               f"+ {calls} math calls = {arith + calls}")
+    exact, floated = simplify_cse_reference(module, fn)
+    print(f"  the issue's 'SymPy simplify + CSE' pipeline on the same expressions, measured here: {exact} count_ops "
+          f"({floated} with float literals)")
     print("references from the issue: SymPy simplify + CSE 67, sympy.physics.mechanics 102 (M and forcing), "
           "SymForce default 253")
 
