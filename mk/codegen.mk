@@ -2,6 +2,7 @@
 # the C bindings for Python, and the byte-identical regeneration check.
 #   make generate          regenerate generated/ when derive/, templates/ or $(ROBOT) changed
 #   make bindings          build/c/lib<robot>.so for generated/python/<robot>_c.py
+#   make bindings-flags    print how that library is built (the tests build it the same way)
 #   make check-generated   regenerate under three PYTHONHASHSEEDs and diff with generated/
 #   make codegen-bench     op counts, C vs Pinocchio timings, batched Python throughput
 
@@ -15,8 +16,35 @@ CODEGEN_CC ?= gcc
 CODEGEN_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror -O2 -fPIC
 BINDINGS_LIB := build/c/lib$(CODEGEN_ROBOT).so
 CODEGEN_C := $(CODEGEN_OUT)/c/$(CODEGEN_ROBOT).c $(CODEGEN_OUT)/c/$(CODEGEN_ROBOT)_batch.c
+CODEGEN_MACRO = $(shell echo $(CODEGEN_ROBOT) | tr a-z A-Z)
 
-.PHONY: generate bindings check-generated codegen-bench
+# The bindings library is host-only: Python loads it on the machine that ran
+# `make`, so it is built for that machine. With GCC on x86-64 glibc (libmvec
+# present) it is the SIMD unity build of <robot>_batch.c (see that file's head):
+# -march=native selects the widest vector sin/cos this CPU runs (AVX-512: 8
+# states per call); -fno-builtin-{sin,cos}{,f} keeps GCC from fusing sin and
+# cos into sincos, which has no vector variant; -fno-semantic-interposition
+# and the inlining limit let every per-state function inline into its batch
+# loop (-fPIC alone forbids it); -ffp-contract=off (also -std=c99's default)
+# keeps the arithmetic the portable build's. Only sin/cos differ: libmvec,
+# <= 4 ulp. Elsewhere (or BINDINGS_SIMD=0) it is the portable build.
+# Detected on first use only (the $(eval) caches it), so other targets pay nothing.
+BINDINGS_SIMD_DETECTED = $(if $(and \
+    $(filter x86_64-%,$(filter %-gnu,$(shell $(CODEGEN_CC) -dumpmachine 2>/dev/null))), \
+    $(filter-out libmvec.so,$(shell $(CODEGEN_CC) -print-file-name=libmvec.so 2>/dev/null)), \
+    $(filter __clang__,$(shell echo __clang__ | $(CODEGEN_CC) -E -P - 2>/dev/null))),1,0)
+ifndef BINDINGS_SIMD
+BINDINGS_SIMD = $(eval BINDINGS_SIMD := $(BINDINGS_SIMD_DETECTED))$(BINDINGS_SIMD)
+endif
+BINDINGS_SIMD_CFLAGS = -O3 -march=native -ffp-contract=off -fno-math-errno \
+    -fno-builtin-sin -fno-builtin-cos -fno-builtin-sinf -fno-builtin-cosf \
+    -fno-semantic-interposition --param max-inline-insns-auto=1000 -D$(CODEGEN_MACRO)_BATCH_SIMD
+BINDINGS_CFLAGS = $(if $(filter 1,$(BINDINGS_SIMD)),$(filter-out -O2,$(CODEGEN_CFLAGS)) $(BINDINGS_SIMD_CFLAGS),$(CODEGEN_CFLAGS))
+# The SIMD build compiles <robot>_batch.c alone (it includes <robot>.c).
+BINDINGS_SOURCES = $(if $(filter 1,$(BINDINGS_SIMD)),$(CODEGEN_OUT)/c/$(CODEGEN_ROBOT)_batch.c,$(CODEGEN_C))
+BINDINGS_LDLIBS = -lm $(if $(filter 1,$(BINDINGS_SIMD)),-lmvec)
+
+.PHONY: generate bindings bindings-flags check-generated codegen-bench
 
 generate: $(CODEGEN_STAMP)
 
@@ -32,10 +60,19 @@ $(CODEGEN_STAMP): $(CODEGEN_SOURCES) | $(VENV_STAMP)
 
 bindings: $(BINDINGS_LIB)
 
-$(BINDINGS_LIB): $(CODEGEN_STAMP) $(wildcard $(CODEGEN_OUT)/c/*.c $(CODEGEN_OUT)/c/*.h)
+# The flags are a prerequisite too: a change of BINDINGS_SIMD or of the flags relinks.
+$(BINDINGS_LIB): $(CODEGEN_STAMP) $(wildcard $(CODEGEN_OUT)/c/*.c $(CODEGEN_OUT)/c/*.h) mk/codegen.mk
 	@mkdir -p $(@D)
-	$(CODEGEN_CC) $(CODEGEN_CFLAGS) -shared -o $@.tmp $(CODEGEN_C) -lm
+	$(CODEGEN_CC) $(BINDINGS_CFLAGS) -shared -o $@.tmp $(BINDINGS_SOURCES) $(BINDINGS_LDLIBS)
 	@mv $@.tmp $@
+
+# One "key: value" per line, read by tests/codegen_helpers.py (ROBOT=... for another robot).
+bindings-flags:
+	@echo 'simd: $(BINDINGS_SIMD)'
+	@echo 'cc: $(CODEGEN_CC)'
+	@echo 'cflags: $(BINDINGS_CFLAGS)'
+	@echo 'sources: $(notdir $(BINDINGS_SOURCES))'
+	@echo 'ldlibs: $(BINDINGS_LDLIBS)'
 
 check-generated: | $(VENV_STAMP)
 	@set -e; tmp=$$(mktemp -d); trap 'rm -rf "$$tmp"' EXIT; \

@@ -134,6 +134,69 @@ class CFunctionPrinter:
         return lines
 
 
+# Locals of the chunked batch loop (templates/c/batch.c.j2); no argument may share them.
+CHUNK_LOCALS = ("count", "start", "n", "k")
+# Inputs with more entries per state than this are first copied into a chunk
+# array [entry][state]: GCC vectorises strided loads of groups of up to 4
+# (q, dq, K[4]) but not of 9 (K_p, D_null) nor the 2n-entry observer state.
+DIRECT_LOAD_MAX = 4
+
+
+def _caller_entry(arg: Arg, e: int) -> str:
+    """Entry e of state start + k in the caller's batch array (or observer states)."""
+    if arg.in_state:
+        return f"{STATE_ARG}[start + k].{arg.name}[{e}]"
+    if arg.is_scalar:
+        return f"{arg.name}[start + k]"
+    return f"{arg.name}[{_c_size(arg)} * (start + k) + {e}]"
+
+
+def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
+    """The SIMD batch path's printed lines: chunk arrays [entry][state] for the
+    outputs and the wide inputs (chunk_decls); the wide inputs copied in
+    (chunk_load); per state k of the chunk, the call on locals and their copy
+    into the chunk arrays (chunk_state); the output chunk arrays back into the
+    caller's row-major arrays (chunk_copy)."""
+    names = {a.name for a in fn.inputs} | {a.name for a in fn.outputs} | {"p", STATE_ARG}
+    wide = [a for a in fn.inputs if a.in_state or a.size > DIRECT_LOAD_MAX]
+    own = {a.name: f"{a.name}_k" for a in fn.inputs + fn.outputs}
+    chunk_in = {a.name: f"{a.name}_in" for a in wide}
+    chunk_out = {a.name: f"{a.name}_chunk" for a in fn.outputs}
+    local = f"{STATE_ARG}_k"
+    clashes = sorted(names & (set(CHUNK_LOCALS) | set(own.values()) | set(chunk_in.values())
+                              | set(chunk_out.values()) | {local}))
+    if clashes:
+        raise ValueError(f"{fn.name}: argument names {clashes} clash with the batch loop's locals")
+    decls = [f"{cp.real} {chunk_in[a.name]}[{a.size}][{cp.macro}_BATCH_CHUNK];" for a in wide]
+    decls += [f"{cp.real} {chunk_out[a.name]}[{_c_size(a)}][{cp.macro}_BATCH_CHUNK];" for a in fn.outputs]
+    load = [f"{chunk_in[a.name]}[{e}][k] = {_caller_entry(a, e)};" for a in wide for e in range(a.size)]
+    state, call = [], []
+    for arg in fn.inputs:
+        if arg.in_state:
+            continue
+        if arg in wide:
+            state.append(f"{cp.real} {own[arg.name]}[{arg.size}];")
+            state.extend(f"{own[arg.name]}[{e}] = {chunk_in[arg.name]}[{e}][k];" for e in range(arg.size))
+            call.append(own[arg.name])
+        else:
+            call.append(f"{arg.name}[start + k]" if arg.is_scalar else f"{arg.name} + {arg.size} * (start + k)")
+    call.append("p")
+    if fn.uses_state:
+        state.append(f"{cp.prefix}_observer_state {local};")
+        state.extend(f"{local}.{a.name}[{e}] = {chunk_in[a.name]}[{e}][k];"
+                     for a in wide if a.in_state for e in range(a.size))
+        call.append(f"&{local}")
+        results = {a.name: f"{local}.{a.name}" for a in fn.outputs}
+    else:
+        state.extend(f"{cp.real} {own[a.name]}[{_c_size(a)}];" for a in fn.outputs)
+        call.extend(own[a.name] for a in fn.outputs)
+        results = {a.name: own[a.name] for a in fn.outputs}
+    state.append(f"{cp.prefix}_{fn.name}({', '.join(call)});")
+    state.extend(f"{chunk_out[a.name]}[{e}][k] = {results[a.name]}[{e}];" for a in fn.outputs for e in range(_c_size(a)))
+    copy = [f"{_caller_entry(a, e)} = {chunk_out[a.name]}[{e}][k];" for a in fn.outputs for e in range(_c_size(a))]
+    return {"chunk_decls": decls, "chunk_load": load, "chunk_state": state, "chunk_copy": copy}
+
+
 def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> dict:
     """Template context: printed strings only. lowered[name] = (with params, folded)."""
     cp = CFunctionPrinter(module)
@@ -164,6 +227,7 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
             "body_folded": cp.body(fn, folded, folded=True),
             "batch_prototype": f"void {cp.prefix}_{fn.name}_batch({', '.join(batch_params)})",
             "batch_call": f"{cp.prefix}_{fn.name}({', '.join(batch_calls)});",
+            **chunked_batch(cp, fn),
         })
     defaults = []
     for f in module.params:
