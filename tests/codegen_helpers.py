@@ -9,6 +9,7 @@ against an independent code path.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import zlib
@@ -69,6 +70,39 @@ def compile_shared(c_dir: Path, robot: str, out: Path, real="double", fold=False
     return out
 
 
+@lru_cache(maxsize=None)
+def bindings_recipe(robot_file: Path) -> dict[str, list[str]]:
+    """How `make bindings` builds the bindings library for a robot file (mk/codegen.mk,
+    `make bindings-flags`): {"simd": ["1"], "cc": [...], "cflags": [...], "sources": [...], "ldlibs": [...]}."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+    proc = run(["make", "-s", "--no-print-directory", "-C", ROOT, "bindings-flags", f"ROBOT={robot_file}"], env=env)
+    recipe = {}
+    for line in proc.stdout.splitlines():
+        key, sep, value = line.partition(":")
+        if sep:
+            recipe[key.strip()] = value.split()
+    missing = {"simd", "cc", "cflags", "sources", "ldlibs"} - set(recipe)
+    if missing:
+        raise AssertionError(f"make bindings-flags did not print {sorted(missing)}:\n{proc.stdout}")
+    return recipe
+
+
+def bindings_command(c_dir: Path, robot_file: Path, out: Path, real: str = "double", extra=()) -> list:
+    """The compiler command of `make bindings` for the generated C in c_dir, output to out."""
+    recipe = bindings_recipe(robot_file)
+    robot = module_spec(robot_file).robot
+    return [*recipe["cc"], *recipe["cflags"], *extra, *build_flags(robot.upper(), real, False), "-shared",
+            "-o", out, *(c_dir / name for name in recipe["sources"]), *recipe["ldlibs"]]
+
+
+def batch_chunk(batch_c: Path, robot: str) -> int:
+    """The SIMD path's default chunk size, <ROBOT>_BATCH_CHUNK in <robot>_batch.c."""
+    m = re.search(rf"#define {robot.upper()}_BATCH_CHUNK (\d+)", batch_c.read_text(encoding="utf-8"))
+    if not m:
+        raise AssertionError(f"{batch_c}: no #define {robot.upper()}_BATCH_CHUNK")
+    return int(m.group(1))
+
+
 def header_cdef(c_dir: Path, robot: str, real: str) -> str:
     """The header after the preprocessor: plain declarations cffi can parse."""
     proc = run(["gcc", "-E", "-P", f"-D{robot.upper()}_REAL={real}", c_dir / f"{robot}.h"])
@@ -106,6 +140,34 @@ def sample_inputs(fn: FunctionSpec, n: int, seed: int, count: int = N_STATES) ->
                 if j < n:
                     q[i, j] = choices[(i // 3) % 3]
     return out
+
+
+HUGE_ANGLE = 1e30
+HOSTILE_PERIOD = 8          # by state index i: i % 8 == 3 huge angles, == 5 a NaN, == 6 an Inf
+
+
+def hostile_inputs(fn: FunctionSpec, n: int, seed: int, count: int) -> dict[str, np.ndarray]:
+    """sample_inputs (with its singular states) where, by state index i, i % 8 == 3 has
+    every joint angle at +-[0.5, 1] x 1e30, i % 8 == 5 one input entry NaN and
+    i % 8 == 6 one entry +-Inf; the poisoned entry rotates over every input entry."""
+    out = sample_inputs(fn, n, seed, count)
+    entries = [(arg.name, j) for arg in fn.inputs for j in range(max(arg.size, 1))]
+    rng = np.random.default_rng(seed + 1)
+    for i in range(count):
+        kind = i % HOSTILE_PERIOD
+        if kind == 3 and "q" in out:
+            out["q"][i] = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 1.0, n) * HUGE_ANGLE
+        elif kind in (5, 6):
+            name, j = entries[(i // HOSTILE_PERIOD) % len(entries)]
+            flat = out[name].reshape(count, -1)         # a view: writes land in out[name]
+            flat[i, j] = np.nan if kind == 5 else rng.choice([-np.inf, np.inf])
+    return out
+
+
+def finite_states(inputs: dict[str, np.ndarray]) -> np.ndarray:
+    """Per state: whether every input entry is finite."""
+    count = next(iter(inputs.values())).shape[0]
+    return np.all([np.all(np.isfinite(v.reshape(count, -1)), axis=1) for v in inputs.values()], axis=0)
 
 
 def perturbed_params(module: ModuleSpec, seed: int) -> dict[sp.Symbol, float]:
@@ -407,8 +469,12 @@ def env_without_hashseed(seed: int) -> dict:
 
 # ------------------------------------------------------------------ every target
 
-TARGETS = ("numpy", "c_double", "c_double_folded", "c_float", "c_float_folded", "bindings", "casadi")
-FLOAT_TARGETS = ("c_float", "c_float_folded")
+# "bindings" runs on the strict portable build; "make_bindings(_float)" on the
+# library as `make bindings` builds it (the SIMD unity build where available).
+TARGETS = ("numpy", "c_double", "c_double_folded", "c_float", "c_float_folded", "bindings",
+           "make_bindings", "make_bindings_float", "casadi")
+FLOAT_TARGETS = ("c_float", "c_float_folded", "make_bindings_float")
+MAKE_BINDINGS = {"make_bindings": "double", "make_bindings_float": "float"}
 FOLDED_TARGETS = ("c_double_folded", "c_float_folded")
 BUILDS = {"c_double": ("double", False), "c_double_folded": ("double", True),
           "c_float": ("float", False), "c_float_folded": ("float", True)}
@@ -455,14 +521,25 @@ class TargetSet:
         self.bindings_module = bindings
         self.bindings = bindings.load(libs["c_double"])
         self.casadi_dir = out_dir / "casadi"
+        self.build_dir = build_dir
+        self._make_bindings = {}
+
+    def make_bindings(self, real: str):
+        """The bindings on the library as `make bindings` builds it; compiled on first use."""
+        if real not in self._make_bindings:
+            robot = self.module.robot
+            lib = self.build_dir / f"lib{robot}_make_bindings_{real}.so"
+            run(bindings_command(self.out_dir / "c", self.robot_file, lib, real))
+            self._make_bindings[real] = self.bindings_module.load(lib, real)
+        return self._make_bindings[real]
 
     def evaluate(self, target: str, fn: FunctionSpec, inputs: dict, params: dict | None) -> list[np.ndarray]:
         """params None: the robot file's values (the only choice for folded builds)."""
         args = [inputs[arg.name] for arg in fn.inputs]
         if target in self.builds:
             return self.builds[target].call(fn, inputs, params)
-        if target in ("numpy", "bindings"):
-            mod = self.numpy if target == "numpy" else self.bindings
+        if target in ("numpy", "bindings") or target in MAKE_BINDINGS:
+            mod = {"numpy": self.numpy, "bindings": self.bindings}.get(target) or self.make_bindings(MAKE_BINDINGS[target])
             p = None if params is None else self.numpy.Params(**params_tuple(self.module, params))
             out = getattr(mod, fn.name)(*args, params=p)
             return list(out) if isinstance(out, tuple) else [out]
