@@ -1,18 +1,20 @@
 """Batched Python throughput: mass_matrix + gravity_torque for B states.
 
 C bindings (one C call per batch, generated/python/arm3_c.py on
-build/c/libarm3.so) and the numpy module, against a Python loop over
-Pinocchio's Python bindings (pin.crba + pin.computeGeneralizedGravity per
-state) on the same arm. Prints states per second (median of repeats) and
-the ratios; results are compared first.
+build/c/libarm3.so, or the library given with --library) and the numpy
+module, against a Python loop over Pinocchio's Python bindings (pin.crba +
+pin.computeGeneralizedGravity per state) on the same arm. Results are
+compared first. The three are timed in turn within each repeat, so a burst
+of load on this shared machine hits all of them; printed: median states per
+second of each, and the median (min-max) of the per-repeat ratios.
 
-    .venv/bin/python benchmarks/codegen/bench_batch.py [B] [repeats]
+    .venv/bin/python benchmarks/codegen/bench_batch.py [B] [repeats] [--library PATH]
 """
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -20,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[2]
+STEADY_CALLS = 3
 
 
 def load(path: Path, name: str):
@@ -42,19 +45,22 @@ def planar_model(p) -> pin.Model:
     return model
 
 
-def best_rate(f, count, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t0)
-    return count / statistics.median(times)
+def timed(f) -> float:
+    t0 = time.perf_counter()
+    f()
+    return time.perf_counter() - t0
 
 
-def main(batch: int = 20000, repeats: int = 7) -> None:
+def simd_build(path: Path) -> bool:
+    """Whether the library calls libmvec's vector sin/cos (the SIMD batch build)."""
+    return b"_ZGV" in path.read_bytes()
+
+
+def main(batch: int = 20000, repeats: int = 7, library: Path | None = None) -> None:
     numpy_mod = load(ROOT / "generated" / "python" / "arm3.py", "arm3_numpy")
     bindings = load(ROOT / "generated" / "python" / "arm3_c.py", "arm3_bindings")
-    lib = bindings.load()
+    library = Path(library) if library is not None else bindings.DEFAULT_LIBRARY
+    lib = bindings.load(library)
     model = planar_model(numpy_mod.DEFAULT_PARAMS)
     data = model.createData()
     q = np.random.default_rng(20240613).uniform(-np.pi, np.pi, (batch, 3))
@@ -81,16 +87,33 @@ def main(batch: int = 20000, repeats: int = 7) -> None:
             pin.crba(model, data, qi)
             pin.computeGeneralizedGravity(model, data, qi)
 
-    rate_c = best_rate(c_batch, batch, repeats)
-    rate_np = best_rate(numpy_batch, batch, repeats)
-    rate_pin = best_rate(pin_loop, batch, max(repeats // 2, 3))
-    print(f"mass_matrix + gravity_torque, B = {batch} states (median of {repeats} repeats):")
-    print(f"  C bindings, one call per batch   {rate_c:14,.0f} states/s")
-    print(f"  numpy module                     {rate_np:14,.0f} states/s")
-    print(f"  Python loop over pin bindings    {rate_pin:14,.0f} states/s")
-    print(f"  C bindings / pinocchio loop: {rate_c / rate_pin:.0f}x; numpy / pinocchio loop: {rate_np / rate_pin:.0f}x")
+    c_batch(), numpy_batch()                     # warm up (code, caches)
+    times = {key: [] for key in ("pin", "c first", "c", "numpy first", "numpy")}
+    for _ in range(repeats):
+        times["pin"].append(timed(pin_loop))
+        for name, f in (("c", c_batch), ("numpy", numpy_batch)):
+            times[f"{name} first"].append(timed(f))
+            times[name].append(statistics.median(timed(f) for _ in range(STEADY_CALLS)))
+    rate = {k: batch / statistics.median(v) for k, v in times.items()}
 
+    def ratio(key):
+        r = [p / t for p, t in zip(times["pin"], times[key])]
+        return f"{statistics.median(r):.1f}x (per repeat {min(r):.1f}-{max(r):.1f}x)"
+    kind = "SIMD build, libmvec sin/cos" if simd_build(library) else "portable build"
+    print(f"mass_matrix + gravity_torque, B = {batch} states, {repeats} interleaved repeats; "
+          f"bindings library {library} ({kind})")
+    print(f"  states/s (median over repeats); 'steady': median of {STEADY_CALLS} back-to-back calls, 'first': the call"
+          f" right after other work (its fresh output pages are faulted in)")
+    print(f"  C bindings, one call per batch   {rate['c']:14,.0f} steady  {rate['c first']:14,.0f} first")
+    print(f"  numpy module                     {rate['numpy']:14,.0f} steady  {rate['numpy first']:14,.0f} first")
+    print(f"  Python loop over pin bindings    {rate['pin']:14,.0f}")
+    print(f"  C bindings / pinocchio loop: steady {ratio('c')}; first {ratio('c first')}")
+    print(f"  numpy / pinocchio loop:      steady {ratio('numpy')}; first {ratio('numpy first')}")
 
 if __name__ == "__main__":
-    args = [int(a) for a in sys.argv[1:3]]
-    main(*args)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("batch", nargs="?", type=int, default=20000)
+    parser.add_argument("repeats", nargs="?", type=int, default=7)
+    parser.add_argument("--library", type=Path, help="a bindings library other than build/c/libarm3.so")
+    args = parser.parse_args()
+    main(args.batch, args.repeats, args.library)
