@@ -95,6 +95,24 @@ def bindings_command(c_dir: Path, robot_file: Path, out: Path, real: str = "doub
             "-o", out, *(c_dir / name for name in recipe["sources"]), *recipe["ldlibs"]]
 
 
+_MAKE_BINDINGS_BUILDS: dict = {}
+
+
+def make_bindings_library(c_dir: Path, robot_file: Path, real: str = "double", extra: tuple = ()) -> Path:
+    """The library `make bindings` would build from c_dir, compiled once per process
+    (several test modules use it) into a temporary folder removed at exit."""
+    key = (Path(c_dir).resolve(), Path(robot_file).resolve(), real, tuple(extra))
+    if key not in _MAKE_BINDINGS_BUILDS:
+        import atexit
+        import tempfile
+        folder = Path(tempfile.mkdtemp(prefix="make_bindings-"))
+        atexit.register(shutil.rmtree, folder, True)
+        lib = folder / f"lib{module_spec(robot_file).robot}_{real}.so"
+        run(bindings_command(c_dir, robot_file, lib, real, extra))
+        _MAKE_BINDINGS_BUILDS[key] = lib
+    return _MAKE_BINDINGS_BUILDS[key]
+
+
 def batch_chunk(batch_c: Path, robot: str) -> int:
     """The SIMD path's default chunk size, <ROBOT>_BATCH_CHUNK in <robot>_batch.c."""
     m = re.search(rf"#define {robot.upper()}_BATCH_CHUNK (\d+)", batch_c.read_text(encoding="utf-8"))
@@ -521,15 +539,12 @@ class TargetSet:
         self.bindings_module = bindings
         self.bindings = bindings.load(libs["c_double"])
         self.casadi_dir = out_dir / "casadi"
-        self.build_dir = build_dir
         self._make_bindings = {}
 
     def make_bindings(self, real: str):
         """The bindings on the library as `make bindings` builds it; compiled on first use."""
         if real not in self._make_bindings:
-            robot = self.module.robot
-            lib = self.build_dir / f"lib{robot}_make_bindings_{real}.so"
-            run(bindings_command(self.out_dir / "c", self.robot_file, lib, real))
+            lib = make_bindings_library(self.out_dir / "c", self.robot_file, real)
             self._make_bindings[real] = self.bindings_module.load(lib, real)
         return self._make_bindings[real]
 

@@ -35,16 +35,11 @@ SANITIZE = ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "
 @pytest.fixture(scope="module")
 def libraries(tmp_path_factory):
     """The make-built library, the portable strict build, and the sanitized make build."""
-    out = tmp_path_factory.mktemp("make_bindings")
-    libs = {"make": out / "libarm3_make.so", "portable": out / "libarm3_portable.so",
-            "sanitized": out / "libarm3_make_sanitized.so"}
-    h.compile_all([
-        h.bindings_command(C_DIR, h.ARM3, libs["make"]),
-        ["gcc", *h.STRICT, "-O2", "-fPIC", "-shared", "-o", libs["portable"], C_DIR / f"{ROBOT}.c",
-         C_DIR / f"{ROBOT}_batch.c", "-lm"],
-        h.bindings_command(C_DIR, h.ARM3, libs["sanitized"], extra=SANITIZE),
-    ])
-    return libs
+    portable = tmp_path_factory.mktemp("portable") / "libarm3_portable.so"
+    h.run(["gcc", *h.STRICT, "-O2", "-fPIC", "-shared", "-o", portable, C_DIR / f"{ROBOT}.c",
+           C_DIR / f"{ROBOT}_batch.c", "-lm"])
+    return {"make": h.make_bindings_library(C_DIR, h.ARM3), "portable": portable,
+            "sanitized": h.make_bindings_library(C_DIR, h.ARM3, extra=tuple(SANITIZE))}
 
 
 @pytest.fixture(scope="module")
