@@ -6,10 +6,11 @@
  * library, mk/codegen.mk) this file is a unity build instead: it includes
  * arm3.c, so each per-state function can be inlined into its loop, and tells
  * GCC that sin/cos have glibc libmvec vector variants, so the loop over states
- * is vectorised (4 or 8 states per sin/cos call). A chunk of
- * ARM3_BATCH_CHUNK states is evaluated into chunk-local arrays indexed
- * [entry][state] (GCC cannot vectorise the row-major store of 9 entries per
- * state), then copied into the row-major outputs. That build needs
+ * is vectorised (4 or 8 states per sin/cos call). States go in chunks of
+ * ARM3_BATCH_CHUNK: the chunk's inputs are copied into chunk-local arrays
+ * indexed [entry][state], the vectorised loop reads and writes only such
+ * arrays (GCC does not vectorise a row-major load or store of 9 entries per
+ * state), and the results are copied into the row-major outputs. That build needs
  * -fno-builtin-sin -fno-builtin-cos (-fno-builtin-sinf -fno-builtin-cosf):
  * otherwise GCC fuses sin and cos of one angle into sincos, which has no
  * vector variant; link with -lmvec.
@@ -38,13 +39,23 @@ ARM3_BATCH_VECTOR_MATH(float, cosf)
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real pose_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real pose_k[3];
-            arm3_fk(q + 3 * (start + k), p, pose_k);
+            arm3_fk(q_k, p, pose_k);
             pose_chunk[0][k] = pose_k[0];
             pose_chunk[1][k] = pose_k[1];
             pose_chunk[2][k] = pose_k[2];
@@ -66,13 +77,23 @@ void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_
 void arm3_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *J)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real J_chunk[9][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real J_k[9];
-            arm3_jacobian(q + 3 * (start + k), p, J_k);
+            arm3_jacobian(q_k, p, J_k);
             J_chunk[0][k] = J_k[0];
             J_chunk[1][k] = J_k[1];
             J_chunk[2][k] = J_k[2];
@@ -106,13 +127,31 @@ void arm3_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p,
 void arm3_jacobian_dot_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Jdot)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real Jdot_chunk[9][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real Jdot_k[9];
-            arm3_jacobian_dot(q + 3 * (start + k), dq + 3 * (start + k), p, Jdot_k);
+            arm3_jacobian_dot(q_k, dq_k, p, Jdot_k);
             Jdot_chunk[0][k] = Jdot_k[0];
             Jdot_chunk[1][k] = Jdot_k[1];
             Jdot_chunk[2][k] = Jdot_k[2];
@@ -146,13 +185,31 @@ void arm3_jacobian_dot_batch(size_t count, const arm3_real *q, const arm3_real *
 void arm3_tcp_velocity_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *velocity)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real velocity_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real velocity_k[3];
-            arm3_tcp_velocity(q + 3 * (start + k), dq + 3 * (start + k), p, velocity_k);
+            arm3_tcp_velocity(q_k, dq_k, p, velocity_k);
             velocity_chunk[0][k] = velocity_k[0];
             velocity_chunk[1][k] = velocity_k[1];
             velocity_chunk[2][k] = velocity_k[2];
@@ -174,13 +231,23 @@ void arm3_tcp_velocity_batch(size_t count, const arm3_real *q, const arm3_real *
 void arm3_mass_matrix_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *M)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real M_chunk[9][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real M_k[9];
-            arm3_mass_matrix(q + 3 * (start + k), p, M_k);
+            arm3_mass_matrix(q_k, p, M_k);
             M_chunk[0][k] = M_k[0];
             M_chunk[1][k] = M_k[1];
             M_chunk[2][k] = M_k[2];
@@ -214,13 +281,31 @@ void arm3_mass_matrix_batch(size_t count, const arm3_real *q, const arm3_params 
 void arm3_coriolis_matrix_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *C)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real C_chunk[9][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real C_k[9];
-            arm3_coriolis_matrix(q + 3 * (start + k), dq + 3 * (start + k), p, C_k);
+            arm3_coriolis_matrix(q_k, dq_k, p, C_k);
             C_chunk[0][k] = C_k[0];
             C_chunk[1][k] = C_k[1];
             C_chunk[2][k] = C_k[2];
@@ -254,13 +339,31 @@ void arm3_coriolis_matrix_batch(size_t count, const arm3_real *q, const arm3_rea
 void arm3_coriolis_torque_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *c)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real c_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real c_k[3];
-            arm3_coriolis_torque(q + 3 * (start + k), dq + 3 * (start + k), p, c_k);
+            arm3_coriolis_torque(q_k, dq_k, p, c_k);
             c_chunk[0][k] = c_k[0];
             c_chunk[1][k] = c_k[1];
             c_chunk[2][k] = c_k[2];
@@ -282,13 +385,23 @@ void arm3_coriolis_torque_batch(size_t count, const arm3_real *q, const arm3_rea
 void arm3_gravity_torque_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *g)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real g_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real g_k[3];
-            arm3_gravity_torque(q + 3 * (start + k), p, g_k);
+            arm3_gravity_torque(q_k, p, g_k);
             g_chunk[0][k] = g_k[0];
             g_chunk[1][k] = g_k[1];
             g_chunk[2][k] = g_k[2];
@@ -310,6 +423,8 @@ void arm3_gravity_torque_batch(size_t count, const arm3_real *q, const arm3_para
 void arm3_mass_coriolis_gravity_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *M, arm3_real *c, arm3_real *g)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real M_chunk[9][ARM3_BATCH_CHUNK];
     arm3_real c_chunk[3][ARM3_BATCH_CHUNK];
     arm3_real g_chunk[3][ARM3_BATCH_CHUNK];
@@ -317,10 +432,26 @@ void arm3_mass_coriolis_gravity_batch(size_t count, const arm3_real *q, const ar
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real M_k[9];
             arm3_real c_k[3];
             arm3_real g_k[3];
-            arm3_mass_coriolis_gravity(q + 3 * (start + k), dq + 3 * (start + k), p, M_k, c_k, g_k);
+            arm3_mass_coriolis_gravity(q_k, dq_k, p, M_k, c_k, g_k);
             M_chunk[0][k] = M_k[0];
             M_chunk[1][k] = M_k[1];
             M_chunk[2][k] = M_k[2];
@@ -366,13 +497,31 @@ void arm3_mass_coriolis_gravity_batch(size_t count, const arm3_real *q, const ar
 void arm3_momentum_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *momentum)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real momentum_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real momentum_k[3];
-            arm3_momentum(q + 3 * (start + k), dq + 3 * (start + k), p, momentum_k);
+            arm3_momentum(q_k, dq_k, p, momentum_k);
             momentum_chunk[0][k] = momentum_k[0];
             momentum_chunk[1][k] = momentum_k[1];
             momentum_chunk[2][k] = momentum_k[2];
@@ -394,13 +543,39 @@ void arm3_momentum_batch(size_t count, const arm3_real *q, const arm3_real *dq, 
 void arm3_forward_dynamics_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_params *p, arm3_real *ddq)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real tau_in[3][ARM3_BATCH_CHUNK];
     arm3_real ddq_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            tau_in[0][k] = tau[3 * (start + k) + 0];
+            tau_in[1][k] = tau[3 * (start + k) + 1];
+            tau_in[2][k] = tau[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real tau_k[3];
+            tau_k[0] = tau_in[0][k];
+            tau_k[1] = tau_in[1][k];
+            tau_k[2] = tau_in[2][k];
             arm3_real ddq_k[3];
-            arm3_forward_dynamics(q + 3 * (start + k), dq + 3 * (start + k), tau + 3 * (start + k), p, ddq_k);
+            arm3_forward_dynamics(q_k, dq_k, tau_k, p, ddq_k);
             ddq_chunk[0][k] = ddq_k[0];
             ddq_chunk[1][k] = ddq_k[1];
             ddq_chunk[2][k] = ddq_k[2];
@@ -422,13 +597,23 @@ void arm3_forward_dynamics_batch(size_t count, const arm3_real *q, const arm3_re
 void arm3_manipulability_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *m)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real m_chunk[1][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real m_k[1];
-            arm3_manipulability(q + 3 * (start + k), p, m_k);
+            arm3_manipulability(q_k, p, m_k);
             m_chunk[0][k] = m_k[0];
         }
         for (k = 0; k < n; ++k) {
@@ -446,13 +631,23 @@ void arm3_manipulability_batch(size_t count, const arm3_real *q, const arm3_para
 void arm3_manipulability_report_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *m)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real m_chunk[1][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real m_k[1];
-            arm3_manipulability_report(q + 3 * (start + k), p, m_k);
+            arm3_manipulability_report(q_k, p, m_k);
             m_chunk[0][k] = m_k[0];
         }
         for (k = 0; k < n; ++k) {
@@ -470,13 +665,23 @@ void arm3_manipulability_report_batch(size_t count, const arm3_real *q, const ar
 void arm3_manipulability_gradient_batch(size_t count, const arm3_real *q, const arm3_real *eps, const arm3_params *p, arm3_real *grad)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real grad_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real grad_k[3];
-            arm3_manipulability_gradient(q + 3 * (start + k), eps[start + k], p, grad_k);
+            arm3_manipulability_gradient(q_k, eps[start + k], p, grad_k);
             grad_chunk[0][k] = grad_k[0];
             grad_chunk[1][k] = grad_k[1];
             grad_chunk[2][k] = grad_k[2];
@@ -498,13 +703,23 @@ void arm3_manipulability_gradient_batch(size_t count, const arm3_real *q, const 
 void arm3_pseudo_inverse_batch(size_t count, const arm3_real *q, const arm3_real *lam, const arm3_params *p, arm3_real *Jpinv)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real Jpinv_chunk[6][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real Jpinv_k[6];
-            arm3_pseudo_inverse(q + 3 * (start + k), lam[start + k], p, Jpinv_k);
+            arm3_pseudo_inverse(q_k, lam[start + k], p, Jpinv_k);
             Jpinv_chunk[0][k] = Jpinv_k[0];
             Jpinv_chunk[1][k] = Jpinv_k[1];
             Jpinv_chunk[2][k] = Jpinv_k[2];
@@ -532,13 +747,23 @@ void arm3_pseudo_inverse_batch(size_t count, const arm3_real *q, const arm3_real
 void arm3_nullspace_projector_batch(size_t count, const arm3_real *q, const arm3_real *lam, const arm3_params *p, arm3_real *N)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real N_chunk[9][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real N_k[9];
-            arm3_nullspace_projector(q + 3 * (start + k), lam[start + k], p, N_k);
+            arm3_nullspace_projector(q_k, lam[start + k], p, N_k);
             N_chunk[0][k] = N_k[0];
             N_chunk[1][k] = N_k[1];
             N_chunk[2][k] = N_k[2];
@@ -572,13 +797,23 @@ void arm3_nullspace_projector_batch(size_t count, const arm3_real *q, const arm3
 void arm3_nullspace_projector_static_batch(size_t count, const arm3_real *q, const arm3_real *lam, const arm3_params *p, arm3_real *N)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real N_chunk[9][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real N_k[9];
-            arm3_nullspace_projector_static(q + 3 * (start + k), lam[start + k], p, N_k);
+            arm3_nullspace_projector_static(q_k, lam[start + k], p, N_k);
             N_chunk[0][k] = N_k[0];
             N_chunk[1][k] = N_k[1];
             N_chunk[2][k] = N_k[2];
@@ -612,13 +847,23 @@ void arm3_nullspace_projector_static_batch(size_t count, const arm3_real *q, con
 void arm3_gravity_compensation_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real tau_k[3];
-            arm3_gravity_compensation(q + 3 * (start + k), p, tau_k);
+            arm3_gravity_compensation(q_k, p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -640,6 +885,9 @@ void arm3_gravity_compensation_batch(size_t count, const arm3_real *q, const arm
 void arm3_joint_pd_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real q_d_in[3][ARM3_BATCH_CHUNK];
     arm3_real K_p_in[9][ARM3_BATCH_CHUNK];
     arm3_real K_d_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
@@ -647,6 +895,15 @@ void arm3_joint_pd_batch(size_t count, const arm3_real *q, const arm3_real *dq, 
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            q_d_in[0][k] = q_d[3 * (start + k) + 0];
+            q_d_in[1][k] = q_d[3 * (start + k) + 1];
+            q_d_in[2][k] = q_d[3 * (start + k) + 2];
             K_p_in[0][k] = K_p[9 * (start + k) + 0];
             K_p_in[1][k] = K_p[9 * (start + k) + 1];
             K_p_in[2][k] = K_p[9 * (start + k) + 2];
@@ -667,6 +924,18 @@ void arm3_joint_pd_batch(size_t count, const arm3_real *q, const arm3_real *dq, 
             K_d_in[8][k] = K_d[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real q_d_k[3];
+            q_d_k[0] = q_d_in[0][k];
+            q_d_k[1] = q_d_in[1][k];
+            q_d_k[2] = q_d_in[2][k];
             arm3_real K_p_k[9];
             K_p_k[0] = K_p_in[0][k];
             K_p_k[1] = K_p_in[1][k];
@@ -688,7 +957,7 @@ void arm3_joint_pd_batch(size_t count, const arm3_real *q, const arm3_real *dq, 
             K_d_k[7] = K_d_in[7][k];
             K_d_k[8] = K_d_in[8][k];
             arm3_real tau_k[3];
-            arm3_joint_pd(q + 3 * (start + k), dq + 3 * (start + k), q_d + 3 * (start + k), K_p_k, K_d_k, p, tau_k);
+            arm3_joint_pd(q_k, dq_k, q_d_k, K_p_k, K_d_k, p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -710,6 +979,9 @@ void arm3_joint_pd_batch(size_t count, const arm3_real *q, const arm3_real *dq, 
 void arm3_joint_pd_uncompensated_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real q_d_in[3][ARM3_BATCH_CHUNK];
     arm3_real K_p_in[9][ARM3_BATCH_CHUNK];
     arm3_real K_d_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
@@ -717,6 +989,15 @@ void arm3_joint_pd_uncompensated_batch(size_t count, const arm3_real *q, const a
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            q_d_in[0][k] = q_d[3 * (start + k) + 0];
+            q_d_in[1][k] = q_d[3 * (start + k) + 1];
+            q_d_in[2][k] = q_d[3 * (start + k) + 2];
             K_p_in[0][k] = K_p[9 * (start + k) + 0];
             K_p_in[1][k] = K_p[9 * (start + k) + 1];
             K_p_in[2][k] = K_p[9 * (start + k) + 2];
@@ -737,6 +1018,18 @@ void arm3_joint_pd_uncompensated_batch(size_t count, const arm3_real *q, const a
             K_d_in[8][k] = K_d[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real q_d_k[3];
+            q_d_k[0] = q_d_in[0][k];
+            q_d_k[1] = q_d_in[1][k];
+            q_d_k[2] = q_d_in[2][k];
             arm3_real K_p_k[9];
             K_p_k[0] = K_p_in[0][k];
             K_p_k[1] = K_p_in[1][k];
@@ -758,7 +1051,7 @@ void arm3_joint_pd_uncompensated_batch(size_t count, const arm3_real *q, const a
             K_d_k[7] = K_d_in[7][k];
             K_d_k[8] = K_d_in[8][k];
             arm3_real tau_k[3];
-            arm3_joint_pd_uncompensated(q + 3 * (start + k), dq + 3 * (start + k), q_d + 3 * (start + k), K_p_k, K_d_k, p, tau_k);
+            arm3_joint_pd_uncompensated(q_k, dq_k, q_d_k, K_p_k, K_d_k, p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -780,13 +1073,57 @@ void arm3_joint_pd_uncompensated_batch(size_t count, const arm3_real *q, const a
 void arm3_cartesian_impedance_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real x_d_in[2][ARM3_BATCH_CHUNK];
+    arm3_real K_in[4][ARM3_BATCH_CHUNK];
+    arm3_real D_in[4][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            x_d_in[0][k] = x_d[2 * (start + k) + 0];
+            x_d_in[1][k] = x_d[2 * (start + k) + 1];
+            K_in[0][k] = K[4 * (start + k) + 0];
+            K_in[1][k] = K[4 * (start + k) + 1];
+            K_in[2][k] = K[4 * (start + k) + 2];
+            K_in[3][k] = K[4 * (start + k) + 3];
+            D_in[0][k] = D[4 * (start + k) + 0];
+            D_in[1][k] = D[4 * (start + k) + 1];
+            D_in[2][k] = D[4 * (start + k) + 2];
+            D_in[3][k] = D[4 * (start + k) + 3];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real x_d_k[2];
+            x_d_k[0] = x_d_in[0][k];
+            x_d_k[1] = x_d_in[1][k];
+            arm3_real K_k[4];
+            K_k[0] = K_in[0][k];
+            K_k[1] = K_in[1][k];
+            K_k[2] = K_in[2][k];
+            K_k[3] = K_in[3][k];
+            arm3_real D_k[4];
+            D_k[0] = D_in[0][k];
+            D_k[1] = D_in[1][k];
+            D_k[2] = D_in[2][k];
+            D_k[3] = D_in[3][k];
             arm3_real tau_k[3];
-            arm3_cartesian_impedance(q + 3 * (start + k), dq + 3 * (start + k), x_d + 2 * (start + k), K + 4 * (start + k), D + 4 * (start + k), p, tau_k);
+            arm3_cartesian_impedance(q_k, dq_k, x_d_k, K_k, D_k, p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -808,12 +1145,20 @@ void arm3_cartesian_impedance_batch(size_t count, const arm3_real *q, const arm3
 void arm3_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
             D_null_in[0][k] = D_null[9 * (start + k) + 0];
             D_null_in[1][k] = D_null[9 * (start + k) + 1];
             D_null_in[2][k] = D_null[9 * (start + k) + 2];
@@ -825,6 +1170,14 @@ void arm3_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_r
             D_null_in[8][k] = D_null[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real D_null_k[9];
             D_null_k[0] = D_null_in[0][k];
             D_null_k[1] = D_null_in[1][k];
@@ -836,7 +1189,7 @@ void arm3_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_r
             D_null_k[7] = D_null_in[7][k];
             D_null_k[8] = D_null_in[8][k];
             arm3_real tau_k[3];
-            arm3_nullspace_damping(q + 3 * (start + k), dq + 3 * (start + k), D_null_k, lam[start + k], p, tau_k);
+            arm3_nullspace_damping(q_k, dq_k, D_null_k, lam[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -858,12 +1211,20 @@ void arm3_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_r
 void arm3_nullspace_damping_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
             D_null_in[0][k] = D_null[9 * (start + k) + 0];
             D_null_in[1][k] = D_null[9 * (start + k) + 1];
             D_null_in[2][k] = D_null[9 * (start + k) + 2];
@@ -875,6 +1236,14 @@ void arm3_nullspace_damping_static_batch(size_t count, const arm3_real *q, const
             D_null_in[8][k] = D_null[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_real D_null_k[9];
             D_null_k[0] = D_null_in[0][k];
             D_null_k[1] = D_null_in[1][k];
@@ -886,7 +1255,7 @@ void arm3_nullspace_damping_static_batch(size_t count, const arm3_real *q, const
             D_null_k[7] = D_null_in[7][k];
             D_null_k[8] = D_null_in[8][k];
             arm3_real tau_k[3];
-            arm3_nullspace_damping_static(q + 3 * (start + k), dq + 3 * (start + k), D_null_k, lam[start + k], p, tau_k);
+            arm3_nullspace_damping_static(q_k, dq_k, D_null_k, lam[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -908,13 +1277,23 @@ void arm3_nullspace_damping_static_batch(size_t count, const arm3_real *q, const
 void arm3_singularity_avoidance_batch(size_t count, const arm3_real *q, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real tau_k[3];
-            arm3_singularity_avoidance(q + 3 * (start + k), k_s[start + k], m_threshold[start + k], eps[start + k], p, tau_k);
+            arm3_singularity_avoidance(q_k, k_s[start + k], m_threshold[start + k], eps[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -936,13 +1315,23 @@ void arm3_singularity_avoidance_batch(size_t count, const arm3_real *q, const ar
 void arm3_singularity_avoidance_report_batch(size_t count, const arm3_real *q, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
             arm3_real tau_k[3];
-            arm3_singularity_avoidance_report(q + 3 * (start + k), k_s[start + k], m_threshold[start + k], eps[start + k], p, tau_k);
+            arm3_singularity_avoidance_report(q_k, k_s[start + k], m_threshold[start + k], eps[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -964,12 +1353,33 @@ void arm3_singularity_avoidance_report_batch(size_t count, const arm3_real *q, c
 void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real x_d_in[2][ARM3_BATCH_CHUNK];
+    arm3_real K_in[4][ARM3_BATCH_CHUNK];
+    arm3_real D_in[4][ARM3_BATCH_CHUNK];
     arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            x_d_in[0][k] = x_d[2 * (start + k) + 0];
+            x_d_in[1][k] = x_d[2 * (start + k) + 1];
+            K_in[0][k] = K[4 * (start + k) + 0];
+            K_in[1][k] = K[4 * (start + k) + 1];
+            K_in[2][k] = K[4 * (start + k) + 2];
+            K_in[3][k] = K[4 * (start + k) + 3];
+            D_in[0][k] = D[4 * (start + k) + 0];
+            D_in[1][k] = D[4 * (start + k) + 1];
+            D_in[2][k] = D[4 * (start + k) + 2];
+            D_in[3][k] = D[4 * (start + k) + 3];
             D_null_in[0][k] = D_null[9 * (start + k) + 0];
             D_null_in[1][k] = D_null[9 * (start + k) + 1];
             D_null_in[2][k] = D_null[9 * (start + k) + 2];
@@ -981,6 +1391,27 @@ void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_re
             D_null_in[8][k] = D_null[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real x_d_k[2];
+            x_d_k[0] = x_d_in[0][k];
+            x_d_k[1] = x_d_in[1][k];
+            arm3_real K_k[4];
+            K_k[0] = K_in[0][k];
+            K_k[1] = K_in[1][k];
+            K_k[2] = K_in[2][k];
+            K_k[3] = K_in[3][k];
+            arm3_real D_k[4];
+            D_k[0] = D_in[0][k];
+            D_k[1] = D_in[1][k];
+            D_k[2] = D_in[2][k];
+            D_k[3] = D_in[3][k];
             arm3_real D_null_k[9];
             D_null_k[0] = D_null_in[0][k];
             D_null_k[1] = D_null_in[1][k];
@@ -992,7 +1423,7 @@ void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_re
             D_null_k[7] = D_null_in[7][k];
             D_null_k[8] = D_null_in[8][k];
             arm3_real tau_k[3];
-            arm3_complete_control(q + 3 * (start + k), dq + 3 * (start + k), x_d + 2 * (start + k), K + 4 * (start + k), D + 4 * (start + k), D_null_k, k_s[start + k], m_threshold[start + k], eps[start + k], lam[start + k], p, tau_k);
+            arm3_complete_control(q_k, dq_k, x_d_k, K_k, D_k, D_null_k, k_s[start + k], m_threshold[start + k], eps[start + k], lam[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -1014,12 +1445,33 @@ void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_re
 void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real x_d_in[2][ARM3_BATCH_CHUNK];
+    arm3_real K_in[4][ARM3_BATCH_CHUNK];
+    arm3_real D_in[4][ARM3_BATCH_CHUNK];
     arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            x_d_in[0][k] = x_d[2 * (start + k) + 0];
+            x_d_in[1][k] = x_d[2 * (start + k) + 1];
+            K_in[0][k] = K[4 * (start + k) + 0];
+            K_in[1][k] = K[4 * (start + k) + 1];
+            K_in[2][k] = K[4 * (start + k) + 2];
+            K_in[3][k] = K[4 * (start + k) + 3];
+            D_in[0][k] = D[4 * (start + k) + 0];
+            D_in[1][k] = D[4 * (start + k) + 1];
+            D_in[2][k] = D[4 * (start + k) + 2];
+            D_in[3][k] = D[4 * (start + k) + 3];
             D_null_in[0][k] = D_null[9 * (start + k) + 0];
             D_null_in[1][k] = D_null[9 * (start + k) + 1];
             D_null_in[2][k] = D_null[9 * (start + k) + 2];
@@ -1031,6 +1483,27 @@ void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const 
             D_null_in[8][k] = D_null[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real x_d_k[2];
+            x_d_k[0] = x_d_in[0][k];
+            x_d_k[1] = x_d_in[1][k];
+            arm3_real K_k[4];
+            K_k[0] = K_in[0][k];
+            K_k[1] = K_in[1][k];
+            K_k[2] = K_in[2][k];
+            K_k[3] = K_in[3][k];
+            arm3_real D_k[4];
+            D_k[0] = D_in[0][k];
+            D_k[1] = D_in[1][k];
+            D_k[2] = D_in[2][k];
+            D_k[3] = D_in[3][k];
             arm3_real D_null_k[9];
             D_null_k[0] = D_null_in[0][k];
             D_null_k[1] = D_null_in[1][k];
@@ -1042,7 +1515,7 @@ void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const 
             D_null_k[7] = D_null_in[7][k];
             D_null_k[8] = D_null_in[8][k];
             arm3_real tau_k[3];
-            arm3_complete_control_static(q + 3 * (start + k), dq + 3 * (start + k), x_d + 2 * (start + k), K + 4 * (start + k), D + 4 * (start + k), D_null_k, k_s[start + k], m_threshold[start + k], eps[start + k], lam[start + k], p, tau_k);
+            arm3_complete_control_static(q_k, dq_k, x_d_k, K_k, D_k, D_null_k, k_s[start + k], m_threshold[start + k], eps[start + k], lam[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -1064,12 +1537,33 @@ void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const 
 void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real x_d_in[2][ARM3_BATCH_CHUNK];
+    arm3_real K_in[4][ARM3_BATCH_CHUNK];
+    arm3_real D_in[4][ARM3_BATCH_CHUNK];
     arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
     arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            x_d_in[0][k] = x_d[2 * (start + k) + 0];
+            x_d_in[1][k] = x_d[2 * (start + k) + 1];
+            K_in[0][k] = K[4 * (start + k) + 0];
+            K_in[1][k] = K[4 * (start + k) + 1];
+            K_in[2][k] = K[4 * (start + k) + 2];
+            K_in[3][k] = K[4 * (start + k) + 3];
+            D_in[0][k] = D[4 * (start + k) + 0];
+            D_in[1][k] = D[4 * (start + k) + 1];
+            D_in[2][k] = D[4 * (start + k) + 2];
+            D_in[3][k] = D[4 * (start + k) + 3];
             D_null_in[0][k] = D_null[9 * (start + k) + 0];
             D_null_in[1][k] = D_null[9 * (start + k) + 1];
             D_null_in[2][k] = D_null[9 * (start + k) + 2];
@@ -1081,6 +1575,27 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
             D_null_in[8][k] = D_null[9 * (start + k) + 8];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real x_d_k[2];
+            x_d_k[0] = x_d_in[0][k];
+            x_d_k[1] = x_d_in[1][k];
+            arm3_real K_k[4];
+            K_k[0] = K_in[0][k];
+            K_k[1] = K_in[1][k];
+            K_k[2] = K_in[2][k];
+            K_k[3] = K_in[3][k];
+            arm3_real D_k[4];
+            D_k[0] = D_in[0][k];
+            D_k[1] = D_in[1][k];
+            D_k[2] = D_in[2][k];
+            D_k[3] = D_in[3][k];
             arm3_real D_null_k[9];
             D_null_k[0] = D_null_in[0][k];
             D_null_k[1] = D_null_in[1][k];
@@ -1092,7 +1607,7 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
             D_null_k[7] = D_null_in[7][k];
             D_null_k[8] = D_null_in[8][k];
             arm3_real tau_k[3];
-            arm3_complete_control_report(q + 3 * (start + k), dq + 3 * (start + k), x_d + 2 * (start + k), K + 4 * (start + k), D + 4 * (start + k), D_null_k, k_s[start + k], m_threshold[start + k], eps[start + k], lam[start + k], p, tau_k);
+            arm3_complete_control_report(q_k, dq_k, x_d_k, K_k, D_k, D_null_k, k_s[start + k], m_threshold[start + k], eps[start + k], lam[start + k], p, tau_k);
             tau_chunk[0][k] = tau_k[0];
             tau_chunk[1][k] = tau_k[1];
             tau_chunk[2][k] = tau_k[2];
@@ -1114,14 +1629,32 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
     arm3_real sigma_chunk[3][ARM3_BATCH_CHUNK];
     arm3_real tau_hat_chunk[3][ARM3_BATCH_CHUNK];
     size_t start, n, k;
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
             arm3_observer_state s_k;
-            arm3_observer_init(q + 3 * (start + k), dq + 3 * (start + k), p, &s_k);
+            arm3_observer_init(q_k, dq_k, p, &s_k);
             sigma_chunk[0][k] = s_k.sigma[0];
             sigma_chunk[1][k] = s_k.sigma[1];
             sigma_chunk[2][k] = s_k.sigma[2];
@@ -1149,6 +1682,9 @@ void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real 
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s)
 {
 #ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real tau_in[3][ARM3_BATCH_CHUNK];
     arm3_real K_I_in[9][ARM3_BATCH_CHUNK];
     arm3_real sigma_in[3][ARM3_BATCH_CHUNK];
     arm3_real tau_hat_in[3][ARM3_BATCH_CHUNK];
@@ -1158,6 +1694,15 @@ void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real 
     for (start = 0; start < count; start += n) {
         n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
         for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            tau_in[0][k] = tau[3 * (start + k) + 0];
+            tau_in[1][k] = tau[3 * (start + k) + 1];
+            tau_in[2][k] = tau[3 * (start + k) + 2];
             K_I_in[0][k] = K_I[9 * (start + k) + 0];
             K_I_in[1][k] = K_I[9 * (start + k) + 1];
             K_I_in[2][k] = K_I[9 * (start + k) + 2];
@@ -1175,6 +1720,18 @@ void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real 
             tau_hat_in[2][k] = s[start + k].tau_hat[2];
         }
         for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real tau_k[3];
+            tau_k[0] = tau_in[0][k];
+            tau_k[1] = tau_in[1][k];
+            tau_k[2] = tau_in[2][k];
             arm3_real K_I_k[9];
             K_I_k[0] = K_I_in[0][k];
             K_I_k[1] = K_I_in[1][k];
@@ -1192,7 +1749,7 @@ void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real 
             s_k.tau_hat[0] = tau_hat_in[0][k];
             s_k.tau_hat[1] = tau_hat_in[1][k];
             s_k.tau_hat[2] = tau_hat_in[2][k];
-            arm3_observer_step(q + 3 * (start + k), dq + 3 * (start + k), tau + 3 * (start + k), K_I_k, dt[start + k], p, &s_k);
+            arm3_observer_step(q_k, dq_k, tau_k, K_I_k, dt[start + k], p, &s_k);
             sigma_chunk[0][k] = s_k.sigma[0];
             sigma_chunk[1][k] = s_k.sigma[1];
             sigma_chunk[2][k] = s_k.sigma[2];

@@ -136,10 +136,6 @@ class CFunctionPrinter:
 
 # Locals of the chunked batch loop (templates/c/batch.c.j2); no argument may share them.
 CHUNK_LOCALS = ("count", "start", "n", "k")
-# Inputs with more entries per state than this are first copied into a chunk
-# array [entry][state]: GCC vectorises strided loads of groups of up to 4
-# (q, dq, K[4]) but not of 9 (K_p, D_null) nor the 2n-entry observer state.
-DIRECT_LOAD_MAX = 4
 
 
 def _caller_entry(arg: Arg, e: int) -> str:
@@ -153,38 +149,44 @@ def _caller_entry(arg: Arg, e: int) -> str:
 
 def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
     """The SIMD batch path's printed lines: chunk arrays [entry][state] for the
-    outputs and the wide inputs (chunk_decls); the wide inputs copied in
-    (chunk_load); per state k of the chunk, the call on locals and their copy
-    into the chunk arrays (chunk_state); the output chunk arrays back into the
-    caller's row-major arrays (chunk_copy)."""
+    array inputs, the observer state and the outputs (chunk_decls); the inputs
+    copied in (chunk_load); per state k of the chunk, the call on locals and
+    their copy into the output chunk arrays (chunk_state); those back into the
+    caller's row-major arrays (chunk_copy).
+
+    Every array input goes through a chunk array, so the vectorised loop reads
+    only unit-stride rows: GCC does not vectorise strided loads of 9 entries
+    per state (K_p, D_null), and where a function skips an entry (mass_matrix
+    reads q2, q3 but not q1) it peels iterations off the vector loop so as not
+    to read past the group, evaluating them with scalar sin/cos."""
     names = {a.name for a in fn.inputs} | {a.name for a in fn.outputs} | {"p", STATE_ARG}
-    wide = [a for a in fn.inputs if a.in_state or a.size > DIRECT_LOAD_MAX]
+    chunked_inputs = [a for a in fn.inputs if a.in_state or not a.is_scalar]
     own = {a.name: f"{a.name}_k" for a in fn.inputs + fn.outputs}
-    chunk_in = {a.name: f"{a.name}_in" for a in wide}
+    chunk_in = {a.name: f"{a.name}_in" for a in chunked_inputs}
     chunk_out = {a.name: f"{a.name}_chunk" for a in fn.outputs}
     local = f"{STATE_ARG}_k"
     clashes = sorted(names & (set(CHUNK_LOCALS) | set(own.values()) | set(chunk_in.values())
                               | set(chunk_out.values()) | {local}))
     if clashes:
         raise ValueError(f"{fn.name}: argument names {clashes} clash with the batch loop's locals")
-    decls = [f"{cp.real} {chunk_in[a.name]}[{a.size}][{cp.macro}_BATCH_CHUNK];" for a in wide]
+    decls = [f"{cp.real} {chunk_in[a.name]}[{a.size}][{cp.macro}_BATCH_CHUNK];" for a in chunked_inputs]
     decls += [f"{cp.real} {chunk_out[a.name]}[{_c_size(a)}][{cp.macro}_BATCH_CHUNK];" for a in fn.outputs]
-    load = [f"{chunk_in[a.name]}[{e}][k] = {_caller_entry(a, e)};" for a in wide for e in range(a.size)]
+    load = [f"{chunk_in[a.name]}[{e}][k] = {_caller_entry(a, e)};" for a in chunked_inputs for e in range(a.size)]
     state, call = [], []
     for arg in fn.inputs:
         if arg.in_state:
             continue
-        if arg in wide:
-            state.append(f"{cp.real} {own[arg.name]}[{arg.size}];")
-            state.extend(f"{own[arg.name]}[{e}] = {chunk_in[arg.name]}[{e}][k];" for e in range(arg.size))
-            call.append(own[arg.name])
-        else:
-            call.append(f"{arg.name}[start + k]" if arg.is_scalar else f"{arg.name} + {arg.size} * (start + k)")
+        if arg.is_scalar:                       # count consecutive values: unit stride already
+            call.append(f"{arg.name}[start + k]")
+            continue
+        state.append(f"{cp.real} {own[arg.name]}[{arg.size}];")
+        state.extend(f"{own[arg.name]}[{e}] = {chunk_in[arg.name]}[{e}][k];" for e in range(arg.size))
+        call.append(own[arg.name])
     call.append("p")
     if fn.uses_state:
         state.append(f"{cp.prefix}_observer_state {local};")
         state.extend(f"{local}.{a.name}[{e}] = {chunk_in[a.name]}[{e}][k];"
-                     for a in wide if a.in_state for e in range(a.size))
+                     for a in chunked_inputs if a.in_state for e in range(a.size))
         call.append(f"&{local}")
         results = {a.name: f"{local}.{a.name}" for a in fn.outputs}
     else:
