@@ -9,7 +9,7 @@ SIM_GEN_DIR ?= generated/c
 SIM_BUILD := build/sim
 SIM_CC ?= gcc
 SIM_SRC := sim/csrc/sim_loop.c
-SIM_HDR := sim/csrc/sim_loop.h
+SIM_HDR := sim/csrc/sim_loop.h sim/csrc/stage_trig.h
 # No -ffast-math: the loop's NaN/Inf checks rely on IEEE semantics.
 SIM_CFLAGS := -std=c11 -O2 -fPIC -Wall -Wextra
 SIM_LIBS := $(foreach r,$(SIM_ROBOTS),$(SIM_BUILD)/libsim_$(r).so)

@@ -198,6 +198,9 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         [_vec("pose", "TCP pose", e["fk"], pose_labels)])
     add("jacobian", "Pose Jacobian d[x, y, phi]/dq (rows x, y, phi).", [q],
         [_mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels)])
+    add("fk_jacobian", "TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension).",
+        [q], [_vec("pose", "TCP pose", e["fk"], pose_labels),
+              _mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels)])
     add("jacobian_dot", "Time derivative of the pose Jacobian along dq.", [q, dq],
         [_mat("Jdot", "d/dt of the pose Jacobian (m/(rad s))", e["jacobian_dot"], jdot_labels)])
     add("tcp_velocity", "TCP velocity J(q) dq = [dx, dy, dphi].", [q, dq],

@@ -68,6 +68,23 @@ void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
 void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
 
 /*
+ * arm3_fk_jacobian: TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   pose[3]: TCP pose
+ *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
+ * out   J[9]: pose Jacobian (m/rad; row phi unitless), row-major 3 x 3
+ *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
+ *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
+ *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
+ * ops: 21 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: 3 sin/cos arguments (sin/cos of the angle sums)
+ */
+void arm3_fk_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9]);
+
+/*
  * arm3_jacobian_dot: Time derivative of the pose Jacobian along dq.
  *
  * in    q[3]: joint angles (rad)
@@ -609,6 +626,357 @@ void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
+
+/* Entry points for callers that already hold each joint's sine and cosine
+ * (simulators propagating them through integrator stages, firmware with a
+ * hardware or table sincos): <name>_sc(sin_q, cos_q, <the arguments of name>)
+ * computes what <name> computes without calling sin/cos of the joints.
+ * sin_q[i], cos_q[i] must be sin(q[i]), cos(q[i]) to rounding (not checked);
+ * q is still read where an output uses the angle itself. */
+
+/*
+ * arm3_fk_sc: As arm3_fk, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   pose[3]: TCP pose
+ *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
+ * ops: 24 with parameters from p, 24 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_fk_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
+
+/*
+ * arm3_jacobian_sc: As arm3_jacobian, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   J[9]: pose Jacobian (m/rad; row phi unitless), row-major 3 x 3
+ *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
+ *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
+ *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
+ * ops: 25 with parameters from p, 25 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
+
+/*
+ * arm3_fk_jacobian_sc: As arm3_fk_jacobian, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   pose[3]: TCP pose
+ *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
+ * out   J[9]: pose Jacobian (m/rad; row phi unitless), row-major 3 x 3
+ *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
+ *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
+ *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
+ * ops: 27 with parameters from p, 27 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_fk_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9]);
+
+/*
+ * arm3_forward_dynamics_sc: As arm3_forward_dynamics, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    tau[3]: applied joint torques (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   ddq[3]: joint accelerations (rad/s^2)
+ *           [0] ddq1  [1] ddq2  [2] ddq3
+ * ops: 160 with parameters from p, 119 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
+
+/*
+ * arm3_gravity_compensation_sc: As arm3_gravity_compensation, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * ops: 26 with parameters from p, 17 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_joint_pd_sc: As arm3_joint_pd, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    q_d[3]: joint target (rad)
+ *           [0] q_d1  [1] q_d2  [2] q_d3
+ * in    K_p[9]: joint stiffness (N m/rad), row-major 3 x 3
+ *           [0] K_p(1,1)  [1] K_p(1,2)  [2] K_p(1,3)
+ *           [3] K_p(2,1)  [4] K_p(2,2)  [5] K_p(2,3)
+ *           [6] K_p(3,1)  [7] K_p(3,2)  [8] K_p(3,3)
+ * in    K_d[9]: joint damping (N m s/rad), row-major 3 x 3
+ *           [0] K_d(1,1)  [1] K_d(1,2)  [2] K_d(1,3)
+ *           [3] K_d(2,1)  [4] K_d(2,2)  [5] K_d(2,3)
+ *           [6] K_d(3,1)  [7] K_d(3,2)  [8] K_d(3,3)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * ops: 80 with parameters from p, 59 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_joint_pd_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_joint_pd_uncompensated_sc: As arm3_joint_pd_uncompensated, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    q_d[3]: joint target (rad)
+ *           [0] q_d1  [1] q_d2  [2] q_d3
+ * in    K_p[9]: joint stiffness (N m/rad), row-major 3 x 3
+ *           [0] K_p(1,1)  [1] K_p(1,2)  [2] K_p(1,3)
+ *           [3] K_p(2,1)  [4] K_p(2,2)  [5] K_p(2,3)
+ *           [6] K_p(3,1)  [7] K_p(3,2)  [8] K_p(3,3)
+ * in    K_d[9]: joint damping (N m s/rad), row-major 3 x 3
+ *           [0] K_d(1,1)  [1] K_d(1,2)  [2] K_d(1,3)
+ *           [3] K_d(2,1)  [4] K_d(2,2)  [5] K_d(2,3)
+ *           [6] K_d(3,1)  [7] K_d(3,2)  [8] K_d(3,3)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * ops: 39 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_joint_pd_uncompensated_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_cartesian_impedance_sc: As arm3_cartesian_impedance, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * ops: 81 with parameters from p, 72 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_cartesian_impedance_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_complete_control_sc: As arm3_complete_control, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    k_s: singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
+ * in    m_threshold: manipulability below which avoidance acts (m^2)
+ * in    eps: regulariser added to m^2 (m^4)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 384 with parameters from p, 347 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_complete_control_static_sc: As arm3_complete_control_static, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    k_s: singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
+ * in    m_threshold: manipulability below which avoidance acts (m^2)
+ * in    eps: regulariser added to m^2 (m^4)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 333 with parameters from p, 322 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_complete_control_report_sc: As arm3_complete_control_report, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    k_s: singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
+ * in    m_threshold: manipulability below which avoidance acts (m^2)
+ * in    eps: regulariser added to m^2 (m^4)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 305 with parameters from p, 293 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_observer_init_sc: As arm3_observer_init, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   s->sigma[3]: observer integral state p(0) + int(...) (N m s)
+ *           [0] sigma1  [1] sigma2  [2] sigma3
+ * out   s->tau_hat[3]: external torque estimate (N m)
+ *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
+ * ops: 50 with parameters from p, 34 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_observer_init_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
+
+/*
+ * arm3_observer_step_sc: As arm3_observer_step, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    tau[3]: applied joint torques (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * in    K_I[9]: observer gain (1/s), row-major 3 x 3
+ *           [0] K_I(1,1)  [1] K_I(1,2)  [2] K_I(1,3)
+ *           [3] K_I(2,1)  [4] K_I(2,2)  [5] K_I(2,3)
+ *           [6] K_I(3,1)  [7] K_I(3,2)  [8] K_I(3,3)
+ * in    dt: observer step (s)
+ * in    s->sigma[3]: observer integral state p(0) + int(...) (N m s)
+ *           [0] sigma1  [1] sigma2  [2] sigma3
+ * in    s->tau_hat[3]: external torque estimate (N m)
+ *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   s->sigma[3]: observer integral state p(0) + int(...) (N m s)
+ *           [0] sigma1  [1] sigma2  [2] sigma3
+ * out   s->tau_hat[3]: external torque estimate (N m)
+ *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
+ * ops: 194 with parameters from p, 141 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_observer_step_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 
 #ifdef __cplusplus
 }

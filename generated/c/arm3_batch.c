@@ -17,6 +17,14 @@ void arm3_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p,
     }
 }
 
+void arm3_fk_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose, arm3_real *J)
+{
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_fk_jacobian(q + 3 * i, p, pose + 3 * i, J + 9 * i);
+    }
+}
+
 void arm3_jacobian_dot_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Jdot)
 {
     size_t i;

@@ -15,6 +15,7 @@ extern "C" {
 #endif
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose);
 void arm3_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *J);
+void arm3_fk_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose, arm3_real *J);
 void arm3_jacobian_dot_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Jdot);
 void arm3_tcp_velocity_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *velocity);
 void arm3_mass_matrix_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *M);

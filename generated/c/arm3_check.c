@@ -138,6 +138,29 @@ int main(int argc, char **argv)
         }
         {
             arm3_real q[3];
+            arm3_real pose[3];
+            arm3_real J[9];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            arm3_fk_jacobian(q, pp, pose, J);
+            bad += check_finite(pose, 3);
+            bad += check_finite(J, 9);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_fk_jacobian: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
             arm3_real dq[3];
             arm3_real Jdot[9];
             int nonfinite = 0, bad = 0;

@@ -84,6 +84,51 @@ def jacobian():
     return casadi.Function("jacobian", [q, params], [J_out], ["q", "params"], ["J"], {"cse": True})
 
 
+def fk_jacobian():
+    """TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension)."""
+    q = casadi.SX.sym("q", 3)
+    params = casadi.SX.sym("params", 13)
+    l1 = params[0]
+    l2 = params[1]
+    l3 = params[2]
+    m1 = params[3]
+    m2 = params[4]
+    m3 = params[5]
+    r1 = params[6]
+    r2 = params[7]
+    r3 = params[8]
+    I1 = params[9]
+    I2 = params[10]
+    I3 = params[11]
+    g0 = params[12]
+    q1 = q[0]
+    q2 = q[1]
+    q3 = q[2]
+    _tmp0 = q1 + q2
+    _tmp1 = _tmp0 + q3
+    _tmp2 = l3*casadi.cos(_tmp1)
+    _tmp3 = _tmp2 + l2*casadi.cos(_tmp0)
+    _tmp4 = _tmp3 + l1*casadi.cos(q1)
+    _tmp5 = l3*casadi.sin(_tmp1)
+    _tmp6 = _tmp5 + l2*casadi.sin(_tmp0)
+    _tmp7 = _tmp6 + l1*casadi.sin(q1)
+    pose_out = casadi.SX(3, 1)
+    pose_out[0] = _tmp4
+    pose_out[1] = _tmp7
+    pose_out[2] = _tmp1
+    J_out = casadi.SX(3, 3)
+    J_out[0, 0] = -_tmp7
+    J_out[0, 1] = -_tmp6
+    J_out[0, 2] = -_tmp5
+    J_out[1, 0] = _tmp4
+    J_out[1, 1] = _tmp3
+    J_out[1, 2] = _tmp2
+    J_out[2, 0] = 1.0
+    J_out[2, 1] = 1.0
+    J_out[2, 2] = 1.0
+    return casadi.Function("fk_jacobian", [q, params], [pose_out, J_out], ["q", "params"], ["pose", "J"], {"cse": True})
+
+
 def jacobian_dot():
     """Time derivative of the pose Jacobian along dq."""
     q = casadi.SX.sym("q", 3)
@@ -2059,6 +2104,7 @@ def observer_step():
 BUILDERS = {
     "fk": fk,
     "jacobian": jacobian,
+    "fk_jacobian": fk_jacobian,
     "jacobian_dot": jacobian_dot,
     "tcp_velocity": tcp_velocity,
     "mass_matrix": mass_matrix,

@@ -117,6 +117,50 @@ def jacobian(q, *, params=None):
     return J
 
 
+def fk_jacobian(q, *, params=None):
+    """TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        params: robot parameters (default: the robot file's values)
+    Returns a tuple:
+        pose (..., 3): TCP pose
+        J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
+    """
+    params = DEFAULT_PARAMS if params is None else params
+    q = _as_input(q, (3,), 'fk_jacobian', 'q')
+    batch = _batch_shape((q, 1))
+    l1 = params.length[0]
+    l2 = params.length[1]
+    l3 = params.length[2]
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    _tmp0 = q1 + q2
+    _tmp1 = _tmp0 + q3
+    _tmp2 = l3*numpy.cos(_tmp1)
+    _tmp3 = _tmp2 + l2*numpy.cos(_tmp0)
+    _tmp4 = _tmp3 + l1*numpy.cos(q1)
+    _tmp5 = l3*numpy.sin(_tmp1)
+    _tmp6 = _tmp5 + l2*numpy.sin(_tmp0)
+    _tmp7 = _tmp6 + l1*numpy.sin(q1)
+    pose = numpy.empty(batch + (3,))
+    pose[..., 0] = _tmp4
+    pose[..., 1] = _tmp7
+    pose[..., 2] = _tmp1
+    J = numpy.empty(batch + (3, 3))
+    J[..., 0, 0] = -_tmp7
+    J[..., 0, 1] = -_tmp6
+    J[..., 0, 2] = -_tmp5
+    J[..., 1, 0] = _tmp4
+    J[..., 1, 1] = _tmp3
+    J[..., 1, 2] = _tmp2
+    J[..., 2, 0] = 1.0
+    J[..., 2, 1] = 1.0
+    J[..., 2, 2] = 1.0
+    return pose, J
+
+
 def jacobian_dot(q, dq, *, params=None):
     """Time derivative of the pose Jacobian along dq.
 

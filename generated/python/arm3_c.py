@@ -70,6 +70,7 @@ typedef struct {
 void arm3_params_default(arm3_params *p);
 void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
 void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
+void arm3_fk_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9]);
 void arm3_jacobian_dot(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Jdot[9]);
 void arm3_tcp_velocity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real velocity[3]);
 void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9]);
@@ -100,6 +101,7 @@ void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose);
 void arm3_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *J);
+void arm3_fk_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose, arm3_real *J);
 void arm3_jacobian_dot_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Jdot);
 void arm3_tcp_velocity_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *velocity);
 void arm3_mass_matrix_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *M);
@@ -189,6 +191,17 @@ class Library:
         J = numpy.empty(batch + (3, 3), dtype=self.dtype)
         self.lib.arm3_jacobian_batch(count, self._ptr(q), self._params(params), self._ptr(J))
         return J
+
+    def fk_jacobian(self, q, *, params=None):
+        """TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension). (one C call per batch; see arm3.py)."""
+        q = _as_input(q, (3,), 'fk_jacobian', 'q')
+        batch = _batch_shape((q, 1))
+        q = self._contiguous(q, batch, (3,))
+        count = int(numpy.prod(batch, dtype=numpy.int64))
+        pose = numpy.empty(batch + (3,), dtype=self.dtype)
+        J = numpy.empty(batch + (3, 3), dtype=self.dtype)
+        self.lib.arm3_fk_jacobian_batch(count, self._ptr(q), self._params(params), self._ptr(pose), self._ptr(J))
+        return pose, J
 
     def jacobian_dot(self, q, dq, *, params=None):
         """Time derivative of the pose Jacobian along dq. (one C call per batch; see arm3.py)."""
@@ -666,6 +679,19 @@ def jacobian(q, *, params=None):
         J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
     """
     return _default().jacobian(q, params=params)
+
+
+def fk_jacobian(q, *, params=None):
+    """TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        params: robot parameters (default: the robot file's values)
+    Returns a tuple:
+        pose (..., 3): TCP pose
+        J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
+    """
+    return _default().fk_jacobian(q, params=params)
 
 
 def jacobian_dot(q, dq, *, params=None):

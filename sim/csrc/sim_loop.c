@@ -1,5 +1,11 @@
-/* Closed-loop fixed-step RK4 simulation over a generated arm model; see sim_loop.h. */
+/* Closed-loop fixed-step RK4 simulation over a generated arm model; see sim_loop.h.
+ *
+ * The loop calls the generated *_sc entry points, which take the joint sines
+ * and cosines as inputs: libm computes them once per step at the state x_k
+ * (and once more at the measurement when noise is added), the RK4 stages
+ * shift them to their angles (stage_trig.h). */
 #include "sim_loop.h"
+#include "stage_trig.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -20,6 +26,26 @@ typedef GEN(observer_state) observer_t;
 _Static_assert(sizeof(real_t) == sizeof(double), "build the generated code with double precision");
 
 int sim_dof(void) { return N; }
+
+/* sin and cos of the joint angles of one state. */
+typedef struct {
+    double s[N], c[N];
+} joint_trig;
+
+static void joint_trig_libm(const double *q, joint_trig *t)
+{
+    for (int i = 0; i < N; ++i) {
+        t->s[i] = sin(q[i]);
+        t->c[i] = cos(q[i]);
+    }
+}
+
+void sim_stage_trig(long count, const double *sin_x, const double *cos_x, const double *x, const double *y,
+                    double *sin_y, double *cos_y)
+{
+    for (long k = 0; k < count; ++k)
+        stage_trig(1, sin_x + k, cos_x + k, x + k, y + k, sin_y + k, cos_y + k);
+}
 
 static int all_finite(const double *v, int n)
 {
@@ -42,16 +68,17 @@ static void params_from_array(const double *a, params_t *p)
 /* Wall contact: one-sided spring-damper on the penetration depth d along the
  * normal; the force only pushes (clamped at 0), so the wall never pulls the
  * TCP back in while it separates. Returns d (0 in free space). */
-static double wall_force(const sim_config *c, const params_t *p, const double *q, const double *dq,
-                         double force[2], double jacobian[3 * N])
+static double wall_force(const sim_config *c, const params_t *p, const joint_trig *t, const double *q,
+                         const double *dq, double force[2], double jacobian[3 * N])
 {
     double pose[3];
     force[0] = force[1] = 0.0;
-    GEN(fk)(q, p, pose);
+    /* Pose and Jacobian in one call: J shares the pose's terms, so this costs
+     * little more than fk alone and saves a second call in contact. */
+    GEN(fk_jacobian_sc)(t->s, t->c, q, p, pose, jacobian);
     double depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] +
                      (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
     if (depth <= 0.0) return 0.0;
-    GEN(jacobian)(q, p, jacobian);
     /* TCP velocity along the normal from the Jacobian already at hand (= tcp_velocity). */
     double v_n = 0.0;
     for (int j = 0; j < N; ++j)
@@ -64,8 +91,8 @@ static double wall_force(const sim_config *c, const params_t *p, const double *q
 }
 
 /* Torques of the plant besides the command: friction and J^T F of the wall. */
-static double plant_torques(const sim_config *c, const params_t *p, const double *q, const double *dq,
-                            double friction[N], double contact[N], double force[2])
+static double plant_torques(const sim_config *c, const params_t *p, const joint_trig *t, const double *q,
+                            const double *dq, double friction[N], double contact[N], double force[2])
 {
     double depth = 0.0, jac[3 * N];
     for (int i = 0; i < N; ++i) {
@@ -74,63 +101,72 @@ static double plant_torques(const sim_config *c, const params_t *p, const double
     }
     force[0] = force[1] = 0.0;
     if (c->wall_enabled) {
-        depth = wall_force(c, p, q, dq, force, jac);
+        depth = wall_force(c, p, t, q, dq, force, jac);
         if (depth > 0.0)
             for (int j = 0; j < N; ++j) contact[j] = jac[j] * force[0] + jac[N + j] * force[1];
     }
     return depth;
 }
 
-/* x = [q, dq]; xdot = [dq, ddq] with tau held. */
-static void plant_rate(const sim_config *c, const params_t *p, const double *x, const double *tau, double *xdot)
+/* x = [q, dq] with t = sin/cos of q; xdot = [dq, ddq] with tau held. */
+static void plant_rate(const sim_config *c, const params_t *p, const double *x, const joint_trig *t,
+                       const double *tau, double *xdot)
 {
     double friction[N], contact[N], force[2], total[N];
-    plant_torques(c, p, x, x + N, friction, contact, force);
+    plant_torques(c, p, t, x, x + N, friction, contact, force);
     for (int i = 0; i < N; ++i) total[i] = tau[i] + friction[i] + contact[i];
-    GEN(forward_dynamics)(x, x + N, total, p, xdot + N);
+    GEN(forward_dynamics_sc)(t->s, t->c, x, x + N, total, p, xdot + N);
     memcpy(xdot, x + N, sizeof(double) * N);
 }
 
-static void rk4_step(const sim_config *c, const params_t *p, double *x, const double *tau)
+/* One classic RK4 step of x (tx: sin/cos of its angles). */
+static void rk4_step(const sim_config *c, const params_t *p, double *x, const joint_trig *tx, const double *tau)
 {
     double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y[2 * N];
+    joint_trig ty;
     const double h = c->dt;
-    plant_rate(c, p, x, tau, k1);
+    plant_rate(c, p, x, tx, tau, k1);
     for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-    plant_rate(c, p, y, tau, k2);
+    stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
+    plant_rate(c, p, y, &ty, tau, k2);
     for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-    plant_rate(c, p, y, tau, k3);
+    stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
+    plant_rate(c, p, y, &ty, tau, k3);
     for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + h * k3[i];
-    plant_rate(c, p, y, tau, k4);
+    stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
+    plant_rate(c, p, y, &ty, tau, k4);
     for (int i = 0; i < 2 * N; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-/* One evaluation of the selected generated law. */
-static void control(const sim_config *c, const params_t *p, const double *q, const double *dq, double tau[N])
+/* One evaluation of the selected generated law at the measurement (q, dq), t = sin/cos of q. */
+static void control(const sim_config *c, const params_t *p, const joint_trig *t, const double *q, const double *dq,
+                    double tau[N])
 {
+    const double *s = t->s, *co = t->c;
     switch (c->controller) {
     case SIM_CTRL_GRAVITY_COMPENSATION:
-        GEN(gravity_compensation)(q, p, tau);
+        GEN(gravity_compensation_sc)(s, co, q, p, tau);
         break;
     case SIM_CTRL_JOINT_PD:
-        GEN(joint_pd)(q, dq, c->q_d, c->K_p, c->K_d, p, tau);
+        GEN(joint_pd_sc)(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
         break;
     case SIM_CTRL_JOINT_PD_UNCOMPENSATED:
-        GEN(joint_pd_uncompensated)(q, dq, c->q_d, c->K_p, c->K_d, p, tau);
+        GEN(joint_pd_uncompensated_sc)(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
         break;
     case SIM_CTRL_CARTESIAN_IMPEDANCE:
-        GEN(cartesian_impedance)(q, dq, c->x_d, c->K, c->D, p, tau);
+        GEN(cartesian_impedance_sc)(s, co, q, dq, c->x_d, c->K, c->D, p, tau);
         break;
     case SIM_CTRL_COMPLETE_CONTROL:
-        GEN(complete_control)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam, p, tau);
+        GEN(complete_control_sc)(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
+                                 c->lam, p, tau);
         break;
     case SIM_CTRL_COMPLETE_CONTROL_STATIC:
-        GEN(complete_control_static)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam,
-                                     p, tau);
+        GEN(complete_control_static_sc)(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
+                                        c->lam, p, tau);
         break;
     case SIM_CTRL_COMPLETE_CONTROL_REPORT:
-        GEN(complete_control_report)(q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps, c->lam,
-                                     p, tau);
+        GEN(complete_control_report_sc)(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
+                                        c->lam, p, tau);
         break;
     default:
         for (int i = 0; i < N; ++i) tau[i] = 0.0;
@@ -177,6 +213,7 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
     params_t p;
     observer_t obs;
     double x[2 * N];
+    joint_trig tx, tm;          /* sin/cos of the state's and of the measurement's angles */
     int status;
 
     if (rows) *rows = 0;
@@ -187,6 +224,7 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
     memcpy(x + N, dq0, sizeof(double) * N);
     if (!all_finite(x, 2 * N))
         return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: q0 or dq0 is not finite", 0.0, NULL);
+    joint_trig_libm(x, &tx);
 
     for (long k = 0; k <= c->n_steps; ++k) {
         const double t = (double)k * c->dt;
@@ -202,20 +240,26 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         }
         if (!all_finite(qm, N) || !all_finite(dqm, N))
             return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: a noise sample is not finite", t, NULL);
+        /* Without angle noise the measurement's angles are the state's. */
+        const joint_trig *trig_m = &tx;
+        if (c->noise_q) {
+            joint_trig_libm(qm, &tm);
+            trig_m = &tm;
+        }
 
         /* Observer first, on the measurement at t_k and the torque held over
          * [t_k-1, t_k] (the convention of derive/observer.py: sigma then pairs
          * with p(q_k, dq_k)); at t_0 it starts at sigma = p(0), tau_hat = 0. */
         if (c->K_I) {
             if (k == 0)
-                GEN(observer_init)(qm, dqm, &p, &obs);
+                GEN(observer_init_sc)(trig_m->s, trig_m->c, qm, dqm, &p, &obs);
             else
-                GEN(observer_step)(qm, dqm, r->tau + (k - 1) * N, c->K_I, c->dt, &p, &obs);
+                GEN(observer_step_sc)(trig_m->s, trig_m->c, qm, dqm, r->tau + (k - 1) * N, c->K_I, c->dt, &p, &obs);
             memcpy(r->tau_hat + k * N, obs.tau_hat, sizeof(double) * N);
         } else {
             memset(r->tau_hat + k * N, 0, sizeof(double) * N);
         }
-        control(c, &p, qm, dqm, tau);
+        control(c, &p, trig_m, qm, dqm, tau);
         if (!all_finite(tau, N))
             return fail(message, message_len, SIM_NONFINITE_TORQUE,
                         "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
@@ -223,11 +267,12 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         if (rows) *rows = k + 1;
 
         if (k == c->n_steps) break;
-        rk4_step(c, &p, x, tau);
+        rk4_step(c, &p, x, &tx, tau);
         if (!all_finite(x, 2 * N))
             return fail(message, message_len, SIM_NONFINITE_STATE,
                         "t=%g s: the state became non-finite (integration diverged; reduce dt or stiffness)",
                         t + c->dt, NULL);
+        joint_trig_libm(x, &tx);
     }
     return SIM_OK;
 }
@@ -247,7 +292,9 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
             GEN(cartesian_impedance)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, &p, task);
         else
             memcpy(task, r->tau + k * N, sizeof(double) * N);
-        r->penetration[k] = plant_torques(c, &p, q, dq, r->tau_friction + k * N, r->tau_contact + k * N,
+        joint_trig tq;
+        joint_trig_libm(q, &tq);
+        r->penetration[k] = plant_torques(c, &p, &tq, q, dq, r->tau_friction + k * N, r->tau_contact + k * N,
                                           r->contact_force + 2 * k);
         GEN(fk)(q, &p, r->pose + 3 * k);
         GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);

@@ -88,4 +88,10 @@ int sim_run(const sim_config *cfg, const double *q0, const double *dq0,
  * and depth, TCP pose and velocity, both manipulability measures. */
 int sim_outputs(const sim_config *cfg, long rows, sim_record *rec);
 
+/* The loop's stage trig (stage_trig.h), exported for its tests: for each k,
+ * sin_y[k], cos_y[k] = sin, cos of y[k] from sin_x[k] = sin x[k] and
+ * cos_x[k] = cos x[k] (Taylor shift for |y - x| <= 1/32, libm beyond). */
+void sim_stage_trig(long count, const double *sin_x, const double *cos_x, const double *x, const double *y,
+                    double *sin_y, double *cos_y);
+
 #endif

@@ -13,6 +13,7 @@ import sympy as sp
 from ..cse import Lowered
 from ..printers.c import CPrinter, is_condition
 from ..printers.literals import real_literal
+from ..sincos_inputs import TRIG_FORM, lower_sincos, sincos_functions
 from ..spec import Arg, FunctionSpec, ModuleSpec
 
 TEMPLATES = (
@@ -37,6 +38,11 @@ def _label_lines(arg: Arg) -> list[str]:
 
 
 def _trig_text(lowered: Lowered) -> str:
+    if lowered.trig == TRIG_FORM:
+        given = "sin/cos of each joint from sin_q, cos_q, sums by angle addition"
+        if lowered.calls == 0:
+            return f"no libm call ({given})"
+        return f"{given}; {lowered.calls} further sin/cos argument{'s' if lowered.calls > 1 else ''} from libm"
     if lowered.calls == 0:
         return "none"
     how = "sin/cos of each joint angle, sums by angle addition" if lowered.trig == "joint" else "sin/cos of the angle sums"
@@ -165,6 +171,18 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
             "batch_prototype": f"void {cp.prefix}_{fn.name}_batch({', '.join(batch_params)})",
             "batch_call": f"{cp.prefix}_{fn.name}({', '.join(batch_calls)});",
         })
+    sincos = []
+    for fn, variant in sincos_functions(module):
+        with_params, folded = lowered[fn.name]
+        with_params = lower_sincos(module, fn, variant, False, with_params)
+        folded = lower_sincos(module, fn, variant, True, folded)
+        sincos.append({
+            "name": f"{cp.prefix}_{variant.name}",
+            "doc": cp.doc_lines(variant, with_params, folded),
+            "prototype": cp.prototype(variant),
+            "body_params": cp.body(variant, with_params, folded=False),
+            "body_folded": cp.body(variant, folded, folded=True),
+        })
     defaults = []
     for f in module.params:
         field = f.group if f.index is None else f"{f.group}[{f.index}]"
@@ -182,6 +200,7 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
         "state_fields": [f"{cp.real} sigma[{n}];    /* p(0) + integral of (tau + C^T dq - g + tau_hat) dt (N m s) */",
                          f"{cp.real} tau_hat[{n}];  /* external torque estimate (N m) */"],
         "functions": functions,
+        "sincos_functions": sincos,
         "checks": check_context(module),
     }
 
