@@ -41,8 +41,23 @@ $(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h 
 	@mkdir -p $(dir $@)
 	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
 
+# The same generated file with the robot file's values folded in
+# (<NAME>_FOLD_PARAMS); sim_loop.c calls it when a run's parameters are those
+# values. Its *_sc functions are renamed <fn>_folded while compiling, and
+# objcopy makes every other global local, so both builds link into one library.
+$(SIM_BUILD)/%/model_folded.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+	@mkdir -p $(dir $@)
+	@names=$$(grep -o '\b$*_[a-z0-9_]*_sc(' $(SIM_GEN_DIR)/$*.h | tr -d '(' | sort -u); \
+	test -n "$$names" || { echo "$(SIM_GEN_DIR)/$*.h: no *_sc functions to fold"; exit 1; }; \
+	cmd="$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -D$$(echo $* | tr a-z A-Z)_FOLD_PARAMS"; \
+	for f in $$names; do cmd="$$cmd -D$$f=$${f}_folded"; done; \
+	echo "$$cmd -c $< -o $@.tmp  (+ objcopy: only *_sc_folded global)"; \
+	$$cmd -c $< -o $@.tmp && \
+	objcopy $$(for f in $$names; do printf ' --keep-global-symbol=%s_folded' $$f; done) $@.tmp $@ && rm -f $@.tmp
+
 # Written to a temporary name and renamed: a failed link leaves no library.
-$(SIM_BUILD)/libsim_%.so: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_batch.o
+$(SIM_BUILD)/libsim_%.so: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_folded.o \
+                          $(SIM_BUILD)/%/model_batch.o
 	$(SIM_CC) -shared -o $@.tmp $^ -lm && mv -f $@.tmp $@
 
 # The main job's report: every scenario, figures, summary.json, index.html.
@@ -58,7 +73,7 @@ sim-bench: $(SIM_LIBS)
 sim-clean:
 	rm -rf $(SIM_BUILD) report
 
-.PRECIOUS: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_batch.o
+.PRECIOUS: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_folded.o $(SIM_BUILD)/%/model_batch.o
 
 ALL_TARGETS += report
 TEST_PREREQS += $(SIM_LIBS)

@@ -3,7 +3,13 @@
  * The loop calls the generated *_sc entry points, which take the joint sines
  * and cosines as inputs: libm computes them once per step at the state x_k
  * (and once more at the measurement when noise is added), the RK4 stages
- * shift them to their angles (stage_trig.h). */
+ * shift them to their angles (stage_trig.h).
+ *
+ * The library holds two builds of the generated file (mk/sim.mk): parameters
+ * read from the struct, and the robot file's values folded in as constants
+ * (<NAME>_FOLD_PARAMS, its functions renamed <fn>_folded): 119 instead of 160
+ * operations per forward dynamics. A run whose parameters are the robot
+ * file's, bit for bit, calls the folded build; the two agree to rounding. */
 #include "sim_loop.h"
 #include "stage_trig.h"
 
@@ -16,6 +22,7 @@
 #define SIM_CAT2(a, b) a##_##b
 #define SIM_CAT(a, b) SIM_CAT2(a, b)
 #define GEN(fn) SIM_CAT(SIM_ROBOT, fn) /* GEN(fk) -> arm3_fk */
+#define FOLDED(fn) SIM_CAT(GEN(fn), folded) /* FOLDED(fk_sc) -> arm3_fk_sc_folded */
 
 #define N SIM_DOF
 typedef GEN(real) real_t;
@@ -26,6 +33,37 @@ typedef GEN(observer_state) observer_t;
 _Static_assert(sizeof(real_t) == sizeof(double), "build the generated code with double precision");
 
 int sim_dof(void) { return N; }
+
+/* The generated functions the loop calls, from one of the two builds. */
+#define SIM_MODEL_FUNCTIONS(X)                                                                       \
+    X(fk_jacobian_sc) X(forward_dynamics_sc) X(gravity_compensation_sc) X(joint_pd_sc)              \
+    X(joint_pd_uncompensated_sc) X(cartesian_impedance_sc) X(complete_control_sc)                   \
+    X(complete_control_static_sc) X(complete_control_report_sc) X(observer_init_sc) X(observer_step_sc)
+
+#define SIM_DECLARE_FOLDED(fn) extern __typeof__(GEN(fn)) FOLDED(fn);
+SIM_MODEL_FUNCTIONS(SIM_DECLARE_FOLDED)
+
+typedef struct {
+#define SIM_POINTER(fn) __typeof__(GEN(fn)) *fn;
+    SIM_MODEL_FUNCTIONS(SIM_POINTER)
+} model_build;
+
+#define SIM_PARAM_ENTRY(fn) GEN(fn),
+#define SIM_FOLDED_ENTRY(fn) FOLDED(fn),
+static const model_build PARAM_BUILD = {SIM_MODEL_FUNCTIONS(SIM_PARAM_ENTRY)};
+static const model_build FOLDED_BUILD = {SIM_MODEL_FUNCTIONS(SIM_FOLDED_ENTRY)};
+
+/* Whether p holds exactly the robot file's values (those the folded build has compiled in). */
+static int params_are_the_robot_files(const params_t *p)
+{
+    params_t d;
+    GEN(params_default)(&d);
+    for (int i = 0; i < N; ++i)
+        if (p->length[i] != d.length[i] || p->mass[i] != d.mass[i] || p->com[i] != d.com[i] ||
+            p->inertia[i] != d.inertia[i])
+            return 0;
+    return p->gravity == d.gravity;
+}
 
 /* sin and cos of the joint angles of one state. */
 typedef struct {
@@ -68,14 +106,14 @@ static void params_from_array(const double *a, params_t *p)
 /* Wall contact: one-sided spring-damper on the penetration depth d along the
  * normal; the force only pushes (clamped at 0), so the wall never pulls the
  * TCP back in while it separates. Returns d (0 in free space). */
-static double wall_force(const sim_config *c, const params_t *p, const joint_trig *t, const double *q,
-                         const double *dq, double force[2], double jacobian[3 * N])
+static double wall_force(const sim_config *c, const model_build *m, const params_t *p, const joint_trig *t,
+                         const double *q, const double *dq, double force[2], double jacobian[3 * N])
 {
     double pose[3];
     force[0] = force[1] = 0.0;
     /* Pose and Jacobian in one call: J shares the pose's terms, so this costs
      * little more than fk alone and saves a second call in contact. */
-    GEN(fk_jacobian_sc)(t->s, t->c, q, p, pose, jacobian);
+    m->fk_jacobian_sc(t->s, t->c, q, p, pose, jacobian);
     double depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] +
                      (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
     if (depth <= 0.0) return 0.0;
@@ -91,8 +129,9 @@ static double wall_force(const sim_config *c, const params_t *p, const joint_tri
 }
 
 /* Torques of the plant besides the command: friction and J^T F of the wall. */
-static double plant_torques(const sim_config *c, const params_t *p, const joint_trig *t, const double *q,
-                            const double *dq, double friction[N], double contact[N], double force[2])
+static double plant_torques(const sim_config *c, const model_build *m, const params_t *p, const joint_trig *t,
+                            const double *q, const double *dq, double friction[N], double contact[N],
+                            double force[2])
 {
     double depth = 0.0, jac[3 * N];
     for (int i = 0; i < N; ++i) {
@@ -101,7 +140,7 @@ static double plant_torques(const sim_config *c, const params_t *p, const joint_
     }
     force[0] = force[1] = 0.0;
     if (c->wall_enabled) {
-        depth = wall_force(c, p, t, q, dq, force, jac);
+        depth = wall_force(c, m, p, t, q, dq, force, jac);
         if (depth > 0.0)
             for (int j = 0; j < N; ++j) contact[j] = jac[j] * force[0] + jac[N + j] * force[1];
     }
@@ -109,63 +148,64 @@ static double plant_torques(const sim_config *c, const params_t *p, const joint_
 }
 
 /* x = [q, dq] with t = sin/cos of q; xdot = [dq, ddq] with tau held. */
-static void plant_rate(const sim_config *c, const params_t *p, const double *x, const joint_trig *t,
-                       const double *tau, double *xdot)
+static void plant_rate(const sim_config *c, const model_build *m, const params_t *p, const double *x,
+                       const joint_trig *t, const double *tau, double *xdot)
 {
     double friction[N], contact[N], force[2], total[N];
-    plant_torques(c, p, t, x, x + N, friction, contact, force);
+    plant_torques(c, m, p, t, x, x + N, friction, contact, force);
     for (int i = 0; i < N; ++i) total[i] = tau[i] + friction[i] + contact[i];
-    GEN(forward_dynamics_sc)(t->s, t->c, x, x + N, total, p, xdot + N);
+    m->forward_dynamics_sc(t->s, t->c, x, x + N, total, p, xdot + N);
     memcpy(xdot, x + N, sizeof(double) * N);
 }
 
 /* One classic RK4 step of x (tx: sin/cos of its angles). */
-static void rk4_step(const sim_config *c, const params_t *p, double *x, const joint_trig *tx, const double *tau)
+static void rk4_step(const sim_config *c, const model_build *m, const params_t *p, double *x, const joint_trig *tx,
+                     const double *tau)
 {
     double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y[2 * N];
     joint_trig ty;
     const double h = c->dt;
-    plant_rate(c, p, x, tx, tau, k1);
+    plant_rate(c, m, p, x, tx, tau, k1);
     for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k1[i];
     stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
-    plant_rate(c, p, y, &ty, tau, k2);
+    plant_rate(c, m, p, y, &ty, tau, k2);
     for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k2[i];
     stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
-    plant_rate(c, p, y, &ty, tau, k3);
+    plant_rate(c, m, p, y, &ty, tau, k3);
     for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + h * k3[i];
     stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
-    plant_rate(c, p, y, &ty, tau, k4);
+    plant_rate(c, m, p, y, &ty, tau, k4);
     for (int i = 0; i < 2 * N; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
 /* One evaluation of the selected generated law at the measurement (q, dq), t = sin/cos of q. */
-static void control(const sim_config *c, const params_t *p, const joint_trig *t, const double *q, const double *dq,
-                    double tau[N])
+static void control(const sim_config *c, const model_build *m, const params_t *p, const joint_trig *t,
+                    const double *q, const double *dq, double tau[N])
 {
     const double *s = t->s, *co = t->c;
     switch (c->controller) {
     case SIM_CTRL_GRAVITY_COMPENSATION:
-        GEN(gravity_compensation_sc)(s, co, q, p, tau);
+        m->gravity_compensation_sc(s, co, q, p, tau);
         break;
     case SIM_CTRL_JOINT_PD:
-        GEN(joint_pd_sc)(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
+        m->joint_pd_sc(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
         break;
     case SIM_CTRL_JOINT_PD_UNCOMPENSATED:
-        GEN(joint_pd_uncompensated_sc)(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
+        m->joint_pd_uncompensated_sc(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
         break;
     case SIM_CTRL_CARTESIAN_IMPEDANCE:
-        GEN(cartesian_impedance_sc)(s, co, q, dq, c->x_d, c->K, c->D, p, tau);
+        m->cartesian_impedance_sc(s, co, q, dq, c->x_d, c->K, c->D, p, tau);
         break;
     case SIM_CTRL_COMPLETE_CONTROL:
-        GEN(complete_control_sc)(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
+        m->complete_control_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
                                  c->lam, p, tau);
         break;
     case SIM_CTRL_COMPLETE_CONTROL_STATIC:
-        GEN(complete_control_static_sc)(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
+        m->complete_control_static_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
                                         c->lam, p, tau);
         break;
     case SIM_CTRL_COMPLETE_CONTROL_REPORT:
-        GEN(complete_control_report_sc)(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
+        m->complete_control_report_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
                                         c->lam, p, tau);
         break;
     default:
@@ -214,12 +254,14 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
     observer_t obs;
     double x[2 * N];
     joint_trig tx, tm;          /* sin/cos of the state's and of the measurement's angles */
+    const model_build *m;
     int status;
 
     if (rows) *rows = 0;
     if (message && message_len) message[0] = '\0';
     if ((status = check_config(c, r, message, message_len)) != SIM_OK) return status;
     params_from_array(c->params, &p);
+    m = (!c->params_from_struct && params_are_the_robot_files(&p)) ? &FOLDED_BUILD : &PARAM_BUILD;
     memcpy(x, q0, sizeof(double) * N);
     memcpy(x + N, dq0, sizeof(double) * N);
     if (!all_finite(x, 2 * N))
@@ -252,14 +294,14 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
          * with p(q_k, dq_k)); at t_0 it starts at sigma = p(0), tau_hat = 0. */
         if (c->K_I) {
             if (k == 0)
-                GEN(observer_init_sc)(trig_m->s, trig_m->c, qm, dqm, &p, &obs);
+                m->observer_init_sc(trig_m->s, trig_m->c, qm, dqm, &p, &obs);
             else
-                GEN(observer_step_sc)(trig_m->s, trig_m->c, qm, dqm, r->tau + (k - 1) * N, c->K_I, c->dt, &p, &obs);
+                m->observer_step_sc(trig_m->s, trig_m->c, qm, dqm, r->tau + (k - 1) * N, c->K_I, c->dt, &p, &obs);
             memcpy(r->tau_hat + k * N, obs.tau_hat, sizeof(double) * N);
         } else {
             memset(r->tau_hat + k * N, 0, sizeof(double) * N);
         }
-        control(c, &p, trig_m, qm, dqm, tau);
+        control(c, m, &p, trig_m, qm, dqm, tau);
         if (!all_finite(tau, N))
             return fail(message, message_len, SIM_NONFINITE_TORQUE,
                         "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
@@ -267,7 +309,7 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         if (rows) *rows = k + 1;
 
         if (k == c->n_steps) break;
-        rk4_step(c, &p, x, &tx, tau);
+        rk4_step(c, m, &p, x, &tx, tau);
         if (!all_finite(x, 2 * N))
             return fail(message, message_len, SIM_NONFINITE_STATE,
                         "t=%g s: the state became non-finite (integration diverged; reduce dt or stiffness)",
@@ -294,7 +336,7 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
             memcpy(task, r->tau + k * N, sizeof(double) * N);
         joint_trig tq;
         joint_trig_libm(q, &tq);
-        r->penetration[k] = plant_torques(c, &p, &tq, q, dq, r->tau_friction + k * N, r->tau_contact + k * N,
+        r->penetration[k] = plant_torques(c, &PARAM_BUILD, &p, &tq, q, dq, r->tau_friction + k * N, r->tau_contact + k * N,
                                           r->contact_force + 2 * k);
         GEN(fk)(q, &p, r->pose + 3 * k);
         GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);

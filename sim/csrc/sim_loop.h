@@ -53,6 +53,8 @@ typedef struct {
     double wall_point[2], wall_normal[2]; /* free space: (x - point) . normal >= 0; unit normal */
     double wall_stiffness, wall_damping;  /* N/m, N s/m */
     const double *noise_q, *noise_dq;     /* (n_steps + 1) * n samples added to the measurement, or NULL */
+    int params_from_struct;    /* 1: call the build that reads params even when they are the robot file's
+                                  values (otherwise those runs use the folded build; tests compare the two) */
 } sim_config;
 
 /* Row k of every array is t_k = k dt; each has n_steps + 1 rows. sim_run
