@@ -147,35 +147,64 @@ static double plant_torques(const sim_config *c, const model_build *m, const par
     return depth;
 }
 
-/* x = [q, dq] with t = sin/cos of q; xdot = [dq, ddq] with tau held. */
+/* x = [q, dq] with t = sin/cos of q; xdot = [dq, ddq] with tau held. The
+ * same sums as plant_torques (tau + friction, then + contact), without its
+ * zero-filled arrays: this runs four times a step. */
 static void plant_rate(const sim_config *c, const model_build *m, const params_t *p, const double *x,
                        const joint_trig *t, const double *tau, double *xdot)
 {
-    double friction[N], contact[N], force[2], total[N];
-    plant_torques(c, m, p, t, x, x + N, friction, contact, force);
-    for (int i = 0; i < N; ++i) total[i] = tau[i] + friction[i] + contact[i];
-    m->forward_dynamics_sc(t->s, t->c, x, x + N, total, p, xdot + N);
-    memcpy(xdot, x + N, sizeof(double) * N);
+    const double *dq = x + N;
+    double total[N];
+    for (int i = 0; i < N; ++i) total[i] = tau[i] + -c->joint_damping[i] * dq[i];
+    if (c->wall_enabled) {
+        double force[2], jac[3 * N];
+        if (wall_force(c, m, p, t, x, dq, force, jac) > 0.0)
+            for (int j = 0; j < N; ++j) total[j] += jac[j] * force[0] + jac[N + j] * force[1];
+    }
+    m->forward_dynamics_sc(t->s, t->c, x, dq, total, p, xdot + N);
+    memcpy(xdot, dq, sizeof(double) * N);
 }
 
-/* One classic RK4 step of x (tx: sin/cos of its angles). */
-static void rk4_step(const sim_config *c, const model_build *m, const params_t *p, double *x, const joint_trig *tx,
+/* One classic RK4 step of x; tx (sin/cos of its angles) is updated with it.
+ *
+ * The angle part of each stage's rate is the previous stage's velocity
+ * (k_s = [y_s,dq, ddq_s]), so a stage's angles, and the next state's, are
+ * known one forward-dynamics call before that stage needs them. Their trig
+ * (and the libm sincos of the next state) is computed there, ahead of the
+ * call, and runs while the processor waits on the call's dependency chain
+ * instead of after it. The operations and operands are those of the
+ * textbook order, so the result is bit for bit the same. */
+static void rk4_step(const sim_config *c, const model_build *m, const params_t *p, double *x, joint_trig *tx,
                      const double *tau)
 {
-    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y[2 * N];
-    joint_trig ty;
+    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y2[2 * N], y3[2 * N], y4[2 * N], q_next[N];
+    joint_trig t2, t3, t4;
     const double h = c->dt;
+    for (int i = 0; i < N; ++i) y2[i] = x[i] + 0.5 * h * x[N + i];
+    stage_trig(N, tx->s, tx->c, x, y2, t2.s, t2.c);
     plant_rate(c, m, p, x, tx, tau, k1);
-    for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-    stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
-    plant_rate(c, m, p, y, &ty, tau, k2);
-    for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-    stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
-    plant_rate(c, m, p, y, &ty, tau, k3);
-    for (int i = 0; i < 2 * N; ++i) y[i] = x[i] + h * k3[i];
-    stage_trig(N, tx->s, tx->c, x, y, ty.s, ty.c);
-    plant_rate(c, m, p, y, &ty, tau, k4);
-    for (int i = 0; i < 2 * N; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (int i = 0; i < N; ++i) {
+        y2[N + i] = x[N + i] + 0.5 * h * k1[N + i];
+        y3[i] = x[i] + 0.5 * h * y2[N + i];
+    }
+    stage_trig(N, tx->s, tx->c, x, y3, t3.s, t3.c);
+    plant_rate(c, m, p, y2, &t2, tau, k2);
+    for (int i = 0; i < N; ++i) {
+        y3[N + i] = x[N + i] + 0.5 * h * k2[N + i];
+        y4[i] = x[i] + h * y3[N + i];
+    }
+    stage_trig(N, tx->s, tx->c, x, y4, t4.s, t4.c);
+    plant_rate(c, m, p, y3, &t3, tau, k3);
+    for (int i = 0; i < N; ++i) {
+        y4[N + i] = x[N + i] + h * k3[N + i];
+        q_next[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + y4[N + i]);  /* k4[i] = y4[N + i] */
+    }
+    joint_trig_libm(q_next, tx);
+    plant_rate(c, m, p, y4, &t4, tau, k4);
+    for (int i = 0; i < N; ++i) {
+        x[N + i] += h / 6.0 * (k1[N + i] + 2.0 * k2[N + i] + 2.0 * k3[N + i] + k4[N + i]);
+        x[i] = q_next[i];
+    }
 }
 
 /* One evaluation of the selected generated law at the measurement (q, dq), t = sin/cos of q. */
@@ -289,9 +318,17 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
             trig_m = &tm;
         }
 
-        /* Observer first, on the measurement at t_k and the torque held over
+        /* The controller first: the step's integration waits on tau_k. */
+        control(c, m, &p, trig_m, qm, dqm, tau);
+        if (!all_finite(tau, N))
+            return fail(message, message_len, SIM_NONFINITE_TORQUE,
+                        "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
+                        "(singular configuration with lam = 0?)", t, qm);
+        /* The observer, on the measurement at t_k and the torque held over
          * [t_k-1, t_k] (the convention of derive/observer.py: sigma then pairs
-         * with p(q_k, dq_k)); at t_0 it starts at sigma = p(0), tau_hat = 0. */
+         * with p(q_k, dq_k)); at t_0 it starts at sigma = p(0), tau_hat = 0.
+         * It does not use tau_k, so it is called after the controller: the
+         * step's first forward dynamics waits on tau_k, not on the observer. */
         if (c->K_I) {
             if (k == 0)
                 m->observer_init_sc(trig_m->s, trig_m->c, qm, dqm, &p, &obs);
@@ -301,11 +338,6 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         } else {
             memset(r->tau_hat + k * N, 0, sizeof(double) * N);
         }
-        control(c, m, &p, trig_m, qm, dqm, tau);
-        if (!all_finite(tau, N))
-            return fail(message, message_len, SIM_NONFINITE_TORQUE,
-                        "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
-                        "(singular configuration with lam = 0?)", t, qm);
         if (rows) *rows = k + 1;
 
         if (k == c->n_steps) break;
@@ -314,7 +346,6 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
             return fail(message, message_len, SIM_NONFINITE_STATE,
                         "t=%g s: the state became non-finite (integration diverged; reduce dt or stiffness)",
                         t + c->dt, NULL);
-        joint_trig_libm(x, &tx);
     }
     return SIM_OK;
 }

@@ -42,15 +42,22 @@ static inline void stage_trig_shift(double s, double c, double d, double *sin_y,
     *cos_y = c + (c * cos_d_m1 - s * sin_d);
 }
 
-/* sin/cos of n stage angles y from those of the start angles x. */
+/* sin/cos of n stage angles y from those of the start angles x. One branch
+ * for all joints, so the common case is a straight loop the compiler can
+ * vectorise; a joint beyond the bound sends the whole stage to libm. */
 static inline void stage_trig(int n, const double *sin_x, const double *cos_x, const double *x, const double *y,
                               double *sin_y, double *cos_y)
 {
+    double d[n];
+    int within = 1;
     for (int i = 0; i < n; ++i) {
-        const double d = y[i] - x[i];
-        if (fabs(d) <= STAGE_TRIG_TAYLOR_MAX) {
-            stage_trig_shift(sin_x[i], cos_x[i], d, sin_y + i, cos_y + i);
-        } else {
+        d[i] = y[i] - x[i];
+        within &= fabs(d[i]) <= STAGE_TRIG_TAYLOR_MAX;
+    }
+    if (within) {
+        for (int i = 0; i < n; ++i) stage_trig_shift(sin_x[i], cos_x[i], d[i], sin_y + i, cos_y + i);
+    } else {
+        for (int i = 0; i < n; ++i) {
             sin_y[i] = sin(y[i]);
             cos_y[i] = cos(y[i]);
         }
