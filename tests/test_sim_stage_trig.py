@@ -7,6 +7,8 @@
   absolute everywhere (measured: 1.0 x 2^-53; near a zero of sin the ulp of
   the result is tiny, the absolute error is what the model sees).
 - Beyond the bound, and for NaN/Inf, it is libm itself (bit for bit, NaN out).
+- The state's trig, shifted from step to step between libm anchors (every 8
+  steps), stays within 7 x 2^-53 absolute after 7 shifts (measured: 3.0).
 - A run with the robot file's parameters uses the folded build and agrees
   with the parameter build to 1e-12 rad; perturbed parameters select the
   parameter build (identical to forcing it).
@@ -117,3 +119,29 @@ def test_perturbed_parameters_run_the_parameter_build():
     default = native.run(ROBOT, cfg, sc.q0, sc.dq0, sc.n_steps)
     assert np.array_equal(perturbed["q"], forced["q"]), "perturbed parameters did not select the parameter build"
     assert np.max(np.abs(perturbed["q"] - default["q"])) > 1e-6, "a 10 % heavier link 2 did not change the run"
+
+
+ANCHOR_STEPS = 8          # SIM_TRIG_ANCHOR_STEPS in sim_loop.c: at most 7 shifts between libm calls
+
+
+def test_state_trig_shifted_between_libm_anchors_stays_within_7_times_2_pow_minus_53():
+    """The loop shifts the state's trig from step to step and calls libm every
+    ANCHOR_STEPS steps: 7 chained shifts (steps of dt |dq| up to 1 ms x 30 rad/s)
+    stay within 7 x 2^-53 absolute of libm at the final angle."""
+    rng = np.random.default_rng(SEED + 2)
+    count = 50_000
+    x = np.concatenate([rng.uniform(-np.pi, np.pi, count - count // 5), rng.uniform(-1e3, 1e3, count // 5)])
+    sin_x, cos_x = libm(math.sin, x), libm(math.cos, x)
+    nat = native.load(ROBOT)
+    buf = lambda a: nat.ffi.from_buffer("double[]", a)   # noqa: E731
+    shifts = ANCHOR_STEPS - 1
+    for _ in range(shifts):
+        y = x + 1e-3 * rng.uniform(-30.0, 30.0, count)
+        sin_y, cos_y = np.empty(count), np.empty(count)
+        nat.lib.sim_stage_trig(count, buf(sin_x), buf(cos_x), buf(x), buf(y), buf(sin_y), buf(cos_y))
+        x, sin_x, cos_x = y, sin_y, cos_y
+    for name, got, ref in (("sin", sin_x, libm(math.sin, x)), ("cos", cos_x, libm(math.cos, x))):
+        err = np.abs(got - ref)
+        k = int(np.argmax(err))
+        assert err[k] <= shifts * MAX_ABS, (f"{name} after {shifts} shifts at x = {x[k]!r}: {got[k]!r}, libm {ref[k]!r} "
+                                            f"(absolute error {err[k] / 2 ** -53:.2f} x 2^-53 > {shifts})")

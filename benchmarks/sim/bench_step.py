@@ -5,7 +5,10 @@ RK4 mj_step on the same arm, both stepping without Python in the loop.
 
 Ours: one sim_run call (sim/csrc) per repeat: per step the generated
 controller and observer once, the generated forward dynamics four times
-(RK4) plus the plant's friction (and the wall, in the second row). MuJoCo:
+(RK4) plus the plant's friction (and the wall, in the second row), all
+through the *_sc entry points: libm sincos of the three joints every 8
+steps, Taylor-shifted to the RK4 stage angles and the steps in between, and
+the folded build (the robot file's parameters compiled in). MuJoCo:
 mujoco.rollout over the MJCF of the same robot file (sim/mujoco_model.py),
 RK4, same dt and joint damping, passive (no controller, no observer).
 Both write their states into arrays touched beforehand, so first-touch page
