@@ -112,24 +112,35 @@ static void params_from_array(const double *a, params_t *p)
     p->gravity = a[4 * N];
 }
 
+/* What a stage needs that depends on its angles alone: their sines and
+ * cosines and, with a wall, the TCP pose and Jacobian there. The angles of a
+ * stage are known one forward-dynamics call before its velocities (see
+ * rk4_step), so all of this is computed early, off the critical path. */
+typedef struct {
+    joint_trig t;
+    double pose[3], jac[3 * N];
+} stage_angles;
+
+static void angle_terms(const sim_config *c, const model_build *m, const params_t *p, const double *q,
+                        stage_angles *a)
+{
+    /* Pose and Jacobian in one call: J shares the pose's terms. */
+    if (c->wall_enabled) m->fk_jacobian_sc(a->t.s, a->t.c, q, p, a->pose, a->jac);
+}
+
 /* Wall contact: one-sided spring-damper on the penetration depth d along the
  * normal; the force only pushes (clamped at 0), so the wall never pulls the
  * TCP back in while it separates. Returns d (0 in free space). */
-static double wall_force(const sim_config *c, const model_build *m, const params_t *p, const joint_trig *t,
-                         const double *q, const double *dq, double force[2], double jacobian[3 * N])
+static double wall_force(const sim_config *c, const stage_angles *a, const double *dq, double force[2])
 {
-    double pose[3];
     force[0] = force[1] = 0.0;
-    /* Pose and Jacobian in one call: J shares the pose's terms, so this costs
-     * little more than fk alone and saves a second call in contact. */
-    m->fk_jacobian_sc(t->s, t->c, q, p, pose, jacobian);
-    double depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] +
-                     (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
+    double depth = -((a->pose[0] - c->wall_point[0]) * c->wall_normal[0] +
+                     (a->pose[1] - c->wall_point[1]) * c->wall_normal[1]);
     if (depth <= 0.0) return 0.0;
     /* TCP velocity along the normal from the Jacobian already at hand (= tcp_velocity). */
     double v_n = 0.0;
     for (int j = 0; j < N; ++j)
-        v_n += (jacobian[j] * c->wall_normal[0] + jacobian[N + j] * c->wall_normal[1]) * dq[j];
+        v_n += (a->jac[j] * c->wall_normal[0] + a->jac[N + j] * c->wall_normal[1]) * dq[j];
     double f = c->wall_stiffness * depth - c->wall_damping * v_n;
     if (f < 0.0) f = 0.0;
     force[0] = f * c->wall_normal[0];
@@ -138,85 +149,89 @@ static double wall_force(const sim_config *c, const model_build *m, const params
 }
 
 /* Torques of the plant besides the command: friction and J^T F of the wall. */
-static double plant_torques(const sim_config *c, const model_build *m, const params_t *p, const joint_trig *t,
-                            const double *q, const double *dq, double friction[N], double contact[N],
-                            double force[2])
+static double plant_torques(const sim_config *c, const stage_angles *a, const double *dq, double friction[N],
+                            double contact[N], double force[2])
 {
-    double depth = 0.0, jac[3 * N];
+    double depth = 0.0;
     for (int i = 0; i < N; ++i) {
         friction[i] = -c->joint_damping[i] * dq[i];
         contact[i] = 0.0;
     }
     force[0] = force[1] = 0.0;
     if (c->wall_enabled) {
-        depth = wall_force(c, m, p, t, q, dq, force, jac);
+        depth = wall_force(c, a, dq, force);
         if (depth > 0.0)
-            for (int j = 0; j < N; ++j) contact[j] = jac[j] * force[0] + jac[N + j] * force[1];
+            for (int j = 0; j < N; ++j) contact[j] = a->jac[j] * force[0] + a->jac[N + j] * force[1];
     }
     return depth;
 }
 
-/* x = [q, dq] with t = sin/cos of q; xdot = [dq, ddq] with tau held. The
+/* x = [q, dq] with a = its angle terms; xdot = [dq, ddq] with tau held. The
  * same sums as plant_torques (tau + friction, then + contact), without its
  * zero-filled arrays: this runs four times a step. */
 static void plant_rate(const sim_config *c, const model_build *m, const params_t *p, const double *x,
-                       const joint_trig *t, const double *tau, double *xdot)
+                       const stage_angles *a, const double *tau, double *xdot)
 {
     const double *dq = x + N;
     double total[N];
     for (int i = 0; i < N; ++i) total[i] = tau[i] + -c->joint_damping[i] * dq[i];
     if (c->wall_enabled) {
-        double force[2], jac[3 * N];
-        if (wall_force(c, m, p, t, x, dq, force, jac) > 0.0)
-            for (int j = 0; j < N; ++j) total[j] += jac[j] * force[0] + jac[N + j] * force[1];
+        double force[2];
+        if (wall_force(c, a, dq, force) > 0.0)
+            for (int j = 0; j < N; ++j) total[j] += a->jac[j] * force[0] + a->jac[N + j] * force[1];
     }
-    m->forward_dynamics_sc(t->s, t->c, x, dq, total, p, xdot + N);
+    m->forward_dynamics_sc(a->t.s, a->t.c, x, dq, total, p, xdot + N);
     memcpy(xdot, dq, sizeof(double) * N);
 }
 
-/* One classic RK4 step of x; tx (sin/cos of its angles) is updated with it,
- * from libm when anchor is set, else shifted from the old angles.
+/* One classic RK4 step of x; ax (its angle terms) is updated with it, the
+ * trig from libm when anchor is set, else shifted from the old angles.
  *
  * The angle part of each stage's rate is the previous stage's velocity
  * (k_s = [y_s,dq, ddq_s]), so a stage's angles, and the next state's, are
  * known one forward-dynamics call before that stage needs them. Their trig
- * (and the libm sincos of the next state) is computed there, ahead of the
- * call, and runs while the processor waits on the call's dependency chain
+ * and wall geometry (and the next state's) are computed there, ahead of the
+ * call, and run while the processor waits on the call's dependency chain
  * instead of after it. The operations and operands are those of the
  * textbook order, so the result is bit for bit the same. */
-static void rk4_step(const sim_config *c, const model_build *m, const params_t *p, double *x, joint_trig *tx,
+static void rk4_step(const sim_config *c, const model_build *m, const params_t *p, double *x, stage_angles *ax,
                      const double *tau, int anchor)
 {
     double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y2[2 * N], y3[2 * N], y4[2 * N], q_next[N];
-    joint_trig t2, t3, t4;
+    stage_angles a2, a3, a4;
+    const joint_trig *tx = &ax->t;
     const double h = c->dt;
     for (int i = 0; i < N; ++i) y2[i] = x[i] + 0.5 * h * x[N + i];
-    stage_trig(N, tx->s, tx->c, x, y2, t2.s, t2.c);
-    plant_rate(c, m, p, x, tx, tau, k1);
+    stage_trig(N, tx->s, tx->c, x, y2, a2.t.s, a2.t.c);
+    angle_terms(c, m, p, y2, &a2);
+    plant_rate(c, m, p, x, ax, tau, k1);
     for (int i = 0; i < N; ++i) {
         y2[N + i] = x[N + i] + 0.5 * h * k1[N + i];
         y3[i] = x[i] + 0.5 * h * y2[N + i];
     }
-    stage_trig(N, tx->s, tx->c, x, y3, t3.s, t3.c);
-    plant_rate(c, m, p, y2, &t2, tau, k2);
+    stage_trig(N, tx->s, tx->c, x, y3, a3.t.s, a3.t.c);
+    angle_terms(c, m, p, y3, &a3);
+    plant_rate(c, m, p, y2, &a2, tau, k2);
     for (int i = 0; i < N; ++i) {
         y3[N + i] = x[N + i] + 0.5 * h * k2[N + i];
         y4[i] = x[i] + h * y3[N + i];
     }
-    stage_trig(N, tx->s, tx->c, x, y4, t4.s, t4.c);
-    plant_rate(c, m, p, y3, &t3, tau, k3);
+    stage_trig(N, tx->s, tx->c, x, y4, a4.t.s, a4.t.c);
+    angle_terms(c, m, p, y4, &a4);
+    plant_rate(c, m, p, y3, &a3, tau, k3);
     for (int i = 0; i < N; ++i) {
         y4[N + i] = x[N + i] + h * k3[N + i];
         q_next[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + y4[N + i]);  /* k4[i] = y4[N + i] */
     }
     if (anchor) {
-        joint_trig_libm(q_next, tx);
+        joint_trig_libm(q_next, &ax->t);
     } else {
         joint_trig t_next;
         stage_trig(N, tx->s, tx->c, x, q_next, t_next.s, t_next.c);
-        *tx = t_next;
+        ax->t = t_next;
     }
-    plant_rate(c, m, p, y4, &t4, tau, k4);
+    angle_terms(c, m, p, q_next, ax);
+    plant_rate(c, m, p, y4, &a4, tau, k4);
     for (int i = 0; i < N; ++i) {
         x[N + i] += h / 6.0 * (k1[N + i] + 2.0 * k2[N + i] + 2.0 * k3[N + i] + k4[N + i]);
         x[i] = q_next[i];
@@ -298,7 +313,8 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
     params_t p;
     observer_t obs;
     double x[2 * N];
-    joint_trig tx, tm;          /* sin/cos of the state's and of the measurement's angles */
+    stage_angles ax;            /* the state's angle terms */
+    joint_trig tm;              /* sin/cos of the measurement's angles (with angle noise) */
     const model_build *m;
     int status;
 
@@ -311,7 +327,8 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
     memcpy(x + N, dq0, sizeof(double) * N);
     if (!all_finite(x, 2 * N))
         return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: q0 or dq0 is not finite", 0.0, NULL);
-    joint_trig_libm(x, &tx);
+    joint_trig_libm(x, &ax.t);
+    angle_terms(c, m, &p, x, &ax);
 
     for (long k = 0; k <= c->n_steps; ++k) {
         const double t = (double)k * c->dt;
@@ -328,7 +345,7 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         if (!all_finite(qm, N) || !all_finite(dqm, N))
             return fail(message, message_len, SIM_NONFINITE_INPUT, "t=%g s: a noise sample is not finite", t, NULL);
         /* Without angle noise the measurement's angles are the state's. */
-        const joint_trig *trig_m = &tx;
+        const joint_trig *trig_m = &ax.t;
         if (c->noise_q) {
             joint_trig_libm(qm, &tm);
             trig_m = &tm;
@@ -357,7 +374,7 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         if (rows) *rows = k + 1;
 
         if (k == c->n_steps) break;
-        rk4_step(c, m, &p, x, &tx, tau, (k + 1) % SIM_TRIG_ANCHOR_STEPS == 0);
+        rk4_step(c, m, &p, x, &ax, tau, (k + 1) % SIM_TRIG_ANCHOR_STEPS == 0);
         if (!all_finite(x, 2 * N))
             return fail(message, message_len, SIM_NONFINITE_STATE,
                         "t=%g s: the state became non-finite (integration diverged; reduce dt or stiffness)",
@@ -381,9 +398,10 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
             GEN(cartesian_impedance)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, &p, task);
         else
             memcpy(task, r->tau + k * N, sizeof(double) * N);
-        joint_trig tq;
-        joint_trig_libm(q, &tq);
-        r->penetration[k] = plant_torques(c, &PARAM_BUILD, &p, &tq, q, dq, r->tau_friction + k * N, r->tau_contact + k * N,
+        stage_angles aq;
+        joint_trig_libm(q, &aq.t);
+        angle_terms(c, &PARAM_BUILD, &p, q, &aq);
+        r->penetration[k] = plant_torques(c, &aq, dq, r->tau_friction + k * N, r->tau_contact + k * N,
                                           r->contact_force + 2 * k);
         GEN(fk)(q, &p, r->pose + 3 * k);
         GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);
