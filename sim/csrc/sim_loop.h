@@ -53,6 +53,8 @@ typedef struct {
     double wall_point[2], wall_normal[2]; /* free space: (x - point) . normal >= 0; unit normal */
     double wall_stiffness, wall_damping;  /* N/m, N s/m */
     const double *noise_q, *noise_dq;     /* (n_steps + 1) * n samples added to the measurement, or NULL */
+    int params_from_struct;    /* 1: call the build that reads params even when they are the robot file's
+                                  values (otherwise those runs use the folded build; tests compare the two) */
 } sim_config;
 
 /* Row k of every array is t_k = k dt; each has n_steps + 1 rows. sim_run
@@ -87,5 +89,11 @@ int sim_run(const sim_config *cfg, const double *q0, const double *dq0,
  * impedance part of the torque, friction and contact torques, contact force
  * and depth, TCP pose and velocity, both manipulability measures. */
 int sim_outputs(const sim_config *cfg, long rows, sim_record *rec);
+
+/* The loop's stage trig (stage_trig.h), exported for its tests: for each k,
+ * sin_y[k], cos_y[k] = sin, cos of y[k] from sin_x[k] = sin x[k] and
+ * cos_x[k] = cos x[k] (Taylor shift for |y - x| <= 1/32, libm beyond). */
+void sim_stage_trig(long count, const double *sin_x, const double *cos_x, const double *x, const double *y,
+                    double *sin_y, double *cos_y);
 
 #endif
