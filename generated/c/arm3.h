@@ -79,7 +79,7 @@ void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
  *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
  *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
  *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
- * ops: 21 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 21 with parameters from p, 21 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 21 / 21 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of the angle sums)
  */
 void arm3_fk_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9]);
@@ -646,7 +646,7 @@ void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   pose[3]: TCP pose
  *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
- * ops: 24 with parameters from p, 24 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 24 with parameters from p, 20 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 24 / 20 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_fk_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
@@ -665,7 +665,7 @@ void arm3_fk_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_r
  *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
  *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
  *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
- * ops: 25 with parameters from p, 25 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 25 with parameters from p, 25 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 25 / 25 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
@@ -686,7 +686,7 @@ void arm3_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const 
  *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
  *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
  *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
- * ops: 27 with parameters from p, 27 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 27 with parameters from p, 27 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 27 / 27 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_fk_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9]);
@@ -707,7 +707,7 @@ void arm3_fk_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], con
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   ddq[3]: joint accelerations (rad/s^2)
  *           [0] ddq1  [1] ddq2  [2] ddq3
- * ops: 160 with parameters from p, 119 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 155 with parameters from p, 116 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 155 / 109 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
@@ -724,7 +724,7 @@ void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 26 with parameters from p, 17 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 26 with parameters from p, 17 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 26 / 14 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
@@ -753,7 +753,7 @@ void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 80 with parameters from p, 59 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 80 with parameters from p, 59 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 80 / 56 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_joint_pd_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
@@ -782,7 +782,7 @@ void arm3_joint_pd_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const 
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 39 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 39 with parameters from p, 39 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 39 / 39 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_joint_pd_uncompensated_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
@@ -809,7 +809,7 @@ void arm3_joint_pd_uncompensated_sc(const arm3_real sin_q[3], const arm3_real co
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * ops: 81 with parameters from p, 72 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 81 with parameters from p, 72 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 81 / 69 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_cartesian_impedance_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_params *p, arm3_real tau[3]);
@@ -846,7 +846,7 @@ void arm3_cartesian_impedance_sc(const arm3_real sin_q[3], const arm3_real cos_q
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 384 with parameters from p, 347 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 382 with parameters from p, 347 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 382 / 336 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -883,7 +883,7 @@ void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 333 with parameters from p, 322 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 332 with parameters from p, 322 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 332 / 307 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -920,7 +920,7 @@ void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real c
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 305 with parameters from p, 293 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 304 with parameters from p, 293 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 304 / 282 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -941,7 +941,7 @@ void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real c
  *           [0] sigma1  [1] sigma2  [2] sigma3
  * out   s->tau_hat[3]: external torque estimate (N m)
  *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
- * ops: 50 with parameters from p, 34 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 50 with parameters from p, 33 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 50 / 30 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_observer_init_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
@@ -973,7 +973,7 @@ void arm3_observer_init_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], c
  *           [0] sigma1  [1] sigma2  [2] sigma3
  * out   s->tau_hat[3]: external torque estimate (N m)
  *           [0] tau_hat1  [1] tau_hat2  [2] tau_hat3
- * ops: 194 with parameters from p, 141 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE)
+ * ops: 188 with parameters from p, 137 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 188 / 131 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_observer_step_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);

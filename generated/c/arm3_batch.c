@@ -126,10 +126,60 @@ void arm3_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p,
 
 void arm3_fk_jacobian_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose, arm3_real *J)
 {
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real pose_chunk[3][ARM3_BATCH_CHUNK];
+    arm3_real J_chunk[9][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real pose_k[3];
+            arm3_real J_k[9];
+            arm3_fk_jacobian(q_k, p, pose_k, J_k);
+            pose_chunk[0][k] = pose_k[0];
+            pose_chunk[1][k] = pose_k[1];
+            pose_chunk[2][k] = pose_k[2];
+            J_chunk[0][k] = J_k[0];
+            J_chunk[1][k] = J_k[1];
+            J_chunk[2][k] = J_k[2];
+            J_chunk[3][k] = J_k[3];
+            J_chunk[4][k] = J_k[4];
+            J_chunk[5][k] = J_k[5];
+            J_chunk[6][k] = J_k[6];
+            J_chunk[7][k] = J_k[7];
+            J_chunk[8][k] = J_k[8];
+        }
+        for (k = 0; k < n; ++k) {
+            pose[3 * (start + k) + 0] = pose_chunk[0][k];
+            pose[3 * (start + k) + 1] = pose_chunk[1][k];
+            pose[3 * (start + k) + 2] = pose_chunk[2][k];
+            J[9 * (start + k) + 0] = J_chunk[0][k];
+            J[9 * (start + k) + 1] = J_chunk[1][k];
+            J[9 * (start + k) + 2] = J_chunk[2][k];
+            J[9 * (start + k) + 3] = J_chunk[3][k];
+            J[9 * (start + k) + 4] = J_chunk[4][k];
+            J[9 * (start + k) + 5] = J_chunk[5][k];
+            J[9 * (start + k) + 6] = J_chunk[6][k];
+            J[9 * (start + k) + 7] = J_chunk[7][k];
+            J[9 * (start + k) + 8] = J_chunk[8][k];
+        }
+    }
+#else
     size_t i;
     for (i = 0; i < count; ++i) {
         arm3_fk_jacobian(q + 3 * i, p, pose + 3 * i, J + 9 * i);
     }
+#endif
 }
 
 void arm3_jacobian_dot_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Jdot)
