@@ -7,15 +7,28 @@ from __future__ import annotations
 import re
 import sys
 
+import numpy as np
 import pytest
 import sympy as sp
 
 import codegen_helpers as h
 from derive.codegen.cse import CommonFactors, lower
 from derive.codegen.trig import joint_trig, plan_splits, requested_sums
-from derive.codegen.structure import restructure
+from derive.codegen.structure import SOLVE, restructure
 
 OP_TARGET = 60          # issue 3: M + C dq + g of the report's arm after CSE
+
+
+def _equal_at_points(a, b, seed: int, points: int = 5) -> bool:
+    rng = np.random.default_rng(seed)
+    symbols = sorted(sp.sympify(a).free_symbols | sp.sympify(b).free_symbols, key=lambda x: x.name)
+    for _ in range(points):
+        point = {x: sp.Float(rng.uniform(0.2, 2.0) if x.name[0] in "lmrIg" else rng.uniform(-3, 3), 40)
+                 for x in symbols}
+        va, vb = sp.N(sp.sympify(a).xreplace(point), 40), sp.N(sp.sympify(b).xreplace(point), 40)
+        if abs(va - vb) > sp.Float("1e-30") * max(1, abs(va)):
+            return False
+    return True
 
 
 def _exactly_equal(a, b) -> bool:
@@ -31,9 +44,13 @@ def test_chain_rewrite_of_every_flagged_output_equals_the_derivation(robot_file)
         for arg in fn.outputs:
             if arg.structure is None:
                 continue
-            rewritten = restructure(arg.structure, tuple(sp.sympify(v) for v in arg.values), module.dq, params)
+            rewritten = restructure(arg.structure, tuple(sp.sympify(v) for v in arg.values), module.dq, params,
+                                    arg.system)
             for i, (old, new) in enumerate(zip(arg.values, rewritten)):
-                assert _exactly_equal(old, new), f"{fn.name}.{arg.name}[{i}]: rewrite {new} != derivation {old}"
+                if arg.structure == SOLVE:      # rational in the entries: compare at seeded points, 40 digits
+                    assert _equal_at_points(old, new, seed=i), f"{fn.name}.{arg.name}[{i}]: solve rewrite differs"
+                else:
+                    assert _exactly_equal(old, new), f"{fn.name}.{arg.name}[{i}]: rewrite {new} != derivation {old}"
                 checked += 1
     assert checked >= 4 * module.n, f"only {checked} entries carry a chain rewrite"
 

@@ -166,10 +166,13 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False, trig: str | 
     fold_cache, guard_cache = {}, {}       # shared across entries: they share subtrees
     outputs = []
     for out in fn.outputs:
-        values = tuple(sp.sympify(v) for v in out.values)
-        if fold:
-            values = tuple(rebuild(v, lambda node: values_of.get(node, node), fold_cache) for v in values)
-        values = restructure(out.structure, values, module.dq, params)
+        def folded(exprs):
+            exprs = tuple(sp.sympify(v) for v in exprs)
+            if not fold:
+                return exprs
+            return tuple(rebuild(v, lambda node: values_of.get(node, node), fold_cache) for v in exprs)
+        values = restructure(out.structure, folded(out.values), module.dq, params,
+                             tuple(folded(part) for part in out.system))
         outputs.append(tuple(guard_piecewise(v, guard_cache) for v in values))
     if trig == "direct":
         return joint_cse(outputs)

@@ -15,7 +15,7 @@ import sympy as sp
 from ..model import Model
 from ..robot import Robot
 from .dag import symbols_in
-from .structure import FORCE, INERTIA
+from .structure import FORCE, INERTIA, SOLVE
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,8 @@ class Arg:
     labels: tuple[str, ...]         # meaning of each row-major entry
     values: tuple[sp.Expr, ...]     # inputs: the symbols; outputs: the expressions
     in_state: bool = False          # held in the caller-owned observer state
-    structure: str | None = None    # outputs: chain rewrite before CSE (structure.FORCE / INERTIA)
+    structure: str | None = None    # outputs: chain rewrite before CSE (structure.FORCE / INERTIA / SOLVE)
+    system: tuple = ()              # SOLVE outputs: (A entries row-major, b entries) with values = A^-1 b
 
     @property
     def size(self) -> int:
@@ -220,8 +221,11 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
          _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)])
     add("momentum", "Generalised momentum M(q) dq.", [q, dq],
         [_vec("momentum", "generalised momentum (N m s)", e["momentum"], structure=FORCE)])
+    rhs = tuple(sp.expand(x) for x in s.tau - e["coriolis_matrix"] * s.dq - e["gravity_torque"])
     add("forward_dynamics", "Joint acceleration M^-1 (tau - C dq - g) of the rigid-body model (no friction).",
-        [q, dq, tau_in], [_vec("ddq", "joint accelerations (rad/s^2)", e["forward_dynamics"])])
+        [q, dq, tau_in], [Arg("ddq", (n,), "joint accelerations (rad/s^2)", _vector_labels("ddq", n),
+                              tuple(e["forward_dynamics"]), structure=SOLVE,
+                              system=(tuple(e["mass_matrix"]), rhs))])
     add("manipulability", "Exact manipulability sqrt(det(Jt Jt^T)) of the 2 x n translational Jacobian (Cauchy-Binet).",
         [q], [_scalar("m", "manipulability (m^2)", e["manipulability"])])
     if n == 3:

@@ -19,11 +19,12 @@ from typing import Sequence
 
 import sympy as sp
 
-from ..simplify import planar_trigsimp
+from ..simplify import planar_trigsimp, symbolic_solve
 from .dag import symbols_in
 
 FORCE = "force"          # a generalised force or momentum: transforms with S^T
 INERTIA = "inertia"      # the joint-space inertia matrix: S^T M_abs S
+SOLVE = "solve"          # A^-1 b with A an inertia and b a force (forward dynamics): both rewritten, then solved
 
 
 def _rates(dq: Sequence[sp.Symbol]):
@@ -83,10 +84,23 @@ def inertia_tail_sum(m: Sequence[sp.Expr], n: int, params: set) -> tuple[sp.Expr
                  for i in range(n) for j in range(n))
 
 
-def restructure(kind: str | None, values: tuple[sp.Expr, ...], dq, params: set) -> tuple[sp.Expr, ...]:
+def solve_tail_sums(a: Sequence[sp.Expr], b: Sequence[sp.Expr], dq, params: set) -> tuple[sp.Expr, ...]:
+    """A^-1 b over the rewritten A (inertia) and b (force): the solve's right-hand
+    side gets the short C dq + g of the tail sums instead of the expanded
+    Christoffel products. Exact: both rewrites are identities."""
+    n = len(b)
+    a_short = inertia_tail_sum(a, n, params)
+    b_short = force_tail_sum(b, dq, params)
+    return tuple(symbolic_solve(sp.Matrix(n, n, a_short), sp.Matrix(b_short), symmetric=True))
+
+
+def restructure(kind: str | None, values: tuple[sp.Expr, ...], dq, params: set,
+                system: tuple = ()) -> tuple[sp.Expr, ...]:
     """Apply the rewrite a spec output asks for (None: unchanged)."""
     if kind is None:
         return values
+    if kind == SOLVE:
+        return solve_tail_sums(*system, dq, params)
     if kind == FORCE:
         return force_tail_sum(values, dq, params)
     if kind == INERTIA:

@@ -224,7 +224,7 @@ void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_param
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   ddq[3]: joint accelerations (rad/s^2)
  *           [0] ddq1  [1] ddq2  [2] ddq3
- * ops: 161 with parameters from p, 122 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 161 / 115 counting each literal once, as printed
+ * ops: 134 with parameters from p, 102 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 134 / 95 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
@@ -707,7 +707,7 @@ void arm3_fk_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], con
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   ddq[3]: joint accelerations (rad/s^2)
  *           [0] ddq1  [1] ddq2  [2] ddq3
- * ops: 155 with parameters from p, 116 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 155 / 109 counting each literal once, as printed
+ * ops: 128 with parameters from p, 96 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 128 / 89 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
