@@ -372,7 +372,7 @@ def task_16(runs, ctx):
                + ("N tau_0 adds no TCP acceleration at any instant, but it changes dq within ker J, and the "
                   "dq-dependent Coriolis/centripetal terms and the plant's joint friction then move the TCP "
                   f"differently during the {start:.1f} m transient (velocity coupling; the TCP difference "
-                  "starts one order of t later than the joints')" if dynamic else
+                  "starts one order of t later than the joints'); docs/errata.md, erratum 12" if dynamic else
                   f"this projector also accelerates the TCP directly (up to {acc:.3g} m/s^2)"))
         out.append(_check(f"{name}: largest TCP path difference to the run without (m, at t s)", [diff, t_diff],
                           "TCP unaffected", diff < 1e-3, why))
