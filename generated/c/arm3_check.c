@@ -891,6 +891,442 @@ int main(int argc, char **argv)
                 }
             }
         }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            int j;
+            arm3_real pose[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_fk_sc(sin_q, cos_q, q, pp, pose);
+            bad += check_finite(pose, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_fk_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            int j;
+            arm3_real J[9];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_jacobian_sc(sin_q, cos_q, q, pp, J);
+            bad += check_finite(J, 9);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_jacobian_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            int j;
+            arm3_real pose[3];
+            arm3_real J[9];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_fk_jacobian_sc(sin_q, cos_q, q, pp, pose, J);
+            bad += check_finite(pose, 3);
+            bad += check_finite(J, 9);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_fk_jacobian_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real tau[3];
+            int j;
+            arm3_real ddq[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, tau, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_forward_dynamics_sc(sin_q, cos_q, q, dq, tau, pp, ddq);
+            bad += check_finite(ddq, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_forward_dynamics_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_gravity_compensation_sc(sin_q, cos_q, q, pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_gravity_compensation_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real q_d[3];
+            arm3_real K_p[9];
+            arm3_real K_d[9];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, q_d, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_p, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_d, 9, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_joint_pd_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_joint_pd_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real q_d[3];
+            arm3_real K_p[9];
+            arm3_real K_d[9];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, q_d, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_p, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_d, 9, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_joint_pd_uncompensated_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_joint_pd_uncompensated_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real x_d[2];
+            arm3_real K[4];
+            arm3_real D[4];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, x_d, 2, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D, 4, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_cartesian_impedance_sc(sin_q, cos_q, q, dq, x_d, K, D, pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_cartesian_impedance_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real x_d[2];
+            arm3_real K[4];
+            arm3_real D[4];
+            arm3_real D_null[9];
+            arm3_real k_s[1];
+            arm3_real m_threshold[1];
+            arm3_real eps[1];
+            arm3_real lam[1];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, x_d, 2, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, k_s, 1, CHECK_POSITIVE, &nonfinite);
+            fill(&rng, m_threshold, 1, CHECK_THRESHOLD, &nonfinite);
+            fill(&rng, eps, 1, CHECK_REGULARISER, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_complete_control_sc(sin_q, cos_q, q, dq, x_d, K, D, D_null, k_s[0], m_threshold[0], eps[0], lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_complete_control_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real x_d[2];
+            arm3_real K[4];
+            arm3_real D[4];
+            arm3_real D_null[9];
+            arm3_real k_s[1];
+            arm3_real m_threshold[1];
+            arm3_real eps[1];
+            arm3_real lam[1];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, x_d, 2, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, k_s, 1, CHECK_POSITIVE, &nonfinite);
+            fill(&rng, m_threshold, 1, CHECK_THRESHOLD, &nonfinite);
+            fill(&rng, eps, 1, CHECK_REGULARISER, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_complete_control_static_sc(sin_q, cos_q, q, dq, x_d, K, D, D_null, k_s[0], m_threshold[0], eps[0], lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_complete_control_static_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real x_d[2];
+            arm3_real K[4];
+            arm3_real D[4];
+            arm3_real D_null[9];
+            arm3_real k_s[1];
+            arm3_real m_threshold[1];
+            arm3_real eps[1];
+            arm3_real lam[1];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, x_d, 2, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D, 4, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, k_s, 1, CHECK_POSITIVE, &nonfinite);
+            fill(&rng, m_threshold, 1, CHECK_THRESHOLD, &nonfinite);
+            fill(&rng, eps, 1, CHECK_REGULARISER, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_complete_control_report_sc(sin_q, cos_q, q, dq, x_d, K, D, D_null, k_s[0], m_threshold[0], eps[0], lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_complete_control_report_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_observer_state s;
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_observer_init_sc(sin_q, cos_q, q, dq, pp, &s);
+            bad += check_finite(s.sigma, 3);
+            bad += check_finite(s.tau_hat, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_observer_init_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real tau[3];
+            arm3_real K_I[9];
+            arm3_real dt[1];
+            int j;
+            arm3_observer_state s;
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, tau, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_I, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, dt, 1, CHECK_STEP, &nonfinite);
+            fill(&rng, s.sigma, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, s.tau_hat, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_observer_step_sc(sin_q, cos_q, q, dq, tau, K_I, dt[0], pp, &s);
+            bad += check_finite(s.sigma, 3);
+            bad += check_finite(s.tau_hat, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_observer_step_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
     }
     printf("arm3_check: %ld calls with finite inputs, %ld with NaN/Inf inputs, %ld failures\n",
            finite_calls, nonfinite_calls, failures);

@@ -286,16 +286,24 @@ def check_context(module: ModuleSpec) -> list[dict]:
     """Per function: declarations, input filling, the call and the output checks."""
     cp = CFunctionPrinter(module)
     out = []
-    for fn in module.functions:
+    variants = [variant for _, variant in sincos_functions(module)]
+    for fn in list(module.functions) + variants:
         decls, fills, checks, call = [], [], [], []
+        derived = []                    # _sc variants: sin_q, cos_q from the sampled q (a matching pair)
         for arg in fn.inputs:
             kind = CHECK_KIND.get(arg.name, "CHECK_BOUNDED")
             if arg.in_state:
                 fills.append(f"fill(&rng, s.{arg.name}, {arg.size}, {kind}, &nonfinite);")
                 continue
             decls.append(f"{cp.real} {arg.name}[{max(arg.size, 1)}];")
-            fills.append(f"fill(&rng, {arg.name}, {max(arg.size, 1)}, {kind}, &nonfinite);")
+            if arg.name in ("sin_q", "cos_q"):
+                derived.append(f"for (j = 0; j < {arg.size}; ++j) {arg.name}[j] = ({cp.real}){arg.name[:3]}((double)q[j]);")
+            else:
+                fills.append(f"fill(&rng, {arg.name}, {max(arg.size, 1)}, {kind}, &nonfinite);")
             call.append(f"{arg.name}[0]" if arg.is_scalar else arg.name)
+        if derived:
+            decls.append("int j;")
+            fills.extend(derived)
         call.append("pp")
         if fn.uses_state:
             call.append("&s")
