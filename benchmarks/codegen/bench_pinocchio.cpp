@@ -3,8 +3,9 @@
 // arm3_params_default(), so both sides use the robot file's values; the
 // results are compared before timing (max |difference| printed).
 //
-// Generated side, two ways: the four functions of the issue
+// Generated side, three ways: the four functions of the issue
 // (mass_matrix, coriolis_matrix then C dq, gravity_torque, jacobian) and the
+// same four as _sc entry points over one sincos per joint, and the
 // joint mass_coriolis_gravity + jacobian. Pinocchio side: crba +
 // nonLinearEffects + computeFrameJacobian (LOCAL_WORLD_ALIGNED).
 // Usage: bench_pinocchio [states] [repeats] [label of the generated build]
@@ -123,6 +124,24 @@ int main(int argc, char **argv)
             sink = sink + M[1] + c[0] + g[0] + J[0];
         }
     }, states, repeats);
+    // The same four through the _sc entry points: one sin and cos per joint
+    // (fused into sincos by the compiler), shared by all four calls.
+    const double t_four_sc = median_ns_per_state([&] {
+        double sq[N], cq[N];
+        for (int s = 0; s < states; ++s) {
+            const double *q = qs[s].data(), *dq = dqs[s].data();
+            for (int i = 0; i < N; ++i) { sq[i] = std::sin(q[i]); cq[i] = std::cos(q[i]); }
+            arm3_mass_matrix_sc(sq, cq, q, &p, M);
+            arm3_coriolis_matrix_sc(sq, cq, q, dq, &p, C);
+            for (int i = 0; i < N; ++i) {
+                c[i] = 0;
+                for (int j = 0; j < N; ++j) c[i] += C[i * N + j] * dq[j];
+            }
+            arm3_gravity_torque_sc(sq, cq, q, &p, g);
+            arm3_jacobian_sc(sq, cq, q, &p, J);
+            sink = sink + M[1] + c[0] + g[0] + J[0];
+        }
+    }, states, repeats);
     const double t_joint = median_ns_per_state([&] {
         for (int s = 0; s < states; ++s) {
             const double *q = qs[s].data(), *dq = dqs[s].data();
@@ -141,8 +160,10 @@ int main(int argc, char **argv)
     }, states, repeats);
     std::printf("generated C (%s), per state (median of %d runs over %d states):\n", variant, repeats, states);
     std::printf("  mass_matrix + coriolis_matrix*dq + gravity_torque + jacobian  %8.1f ns\n", t_four);
+    std::printf("  the same four as _sc entry points, one sincos per joint       %8.1f ns\n", t_four_sc);
     std::printf("  mass_coriolis_gravity + jacobian                              %8.1f ns\n", t_joint);
     std::printf("  pinocchio crba + nonLinearEffects + computeFrameJacobian      %8.1f ns\n", t_pin);
-    std::printf("  speed-up: %.1fx (four functions), %.1fx (joint)\n", t_pin / t_four, t_pin / t_joint);
+    std::printf("  speed-up: %.1fx (four functions), %.1fx (four _sc), %.1fx (joint)\n", t_pin / t_four,
+                t_pin / t_four_sc, t_pin / t_joint);
     return sink == 12345.0;
 }

@@ -25,9 +25,12 @@ from .dag import rebuild
 from .spec import Arg, FunctionSpec, ModuleSpec
 from .trig import libm_calls
 
-# The functions the closed-loop simulator calls every step or RK4 stage.
+# The functions the closed-loop simulator calls every step or RK4 stage, and the
+# model terms a caller evaluates several of at one state (M, C, g, J: one
+# sincos per joint for all of them).
 SINCOS_FUNCTIONS = (
     "fk", "jacobian", "fk_jacobian", "forward_dynamics",
+    "mass_matrix", "coriolis_matrix", "coriolis_torque", "gravity_torque", "mass_coriolis_gravity", "momentum",
     "gravity_compensation", "joint_pd", "joint_pd_uncompensated", "cartesian_impedance",
     "complete_control", "complete_control_static", "complete_control_report",
     "observer_init", "observer_step",

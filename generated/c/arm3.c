@@ -3337,6 +3337,435 @@ void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
 #endif
 }
 
+void arm3_mass_matrix_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real M[9])
+{
+#ifdef ARM3_FOLD_PARAMS
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    (void)p;
+    const arm3_real _tmp0 = ARM3_LIT(0.3333333333333333)*cos_q3;
+    const arm3_real _tmp1 = cos_q2*cos_q3 - sin_q2*sin_q3;
+    const arm3_real _tmp2 = ARM3_LIT(0.16666666666666666)*_tmp1;
+    const arm3_real _tmp3 = _tmp0 + ARM3_LIT(0.5555555555555556);
+    const arm3_real _tmp4 = _tmp2 + _tmp3 + ARM3_LIT(0.5)*cos_q2;
+    const arm3_real _tmp5 = ARM3_LIT(0.16666666666666666)*cos_q3 + ARM3_LIT(0.1111111111111111);
+    const arm3_real _tmp6 = _tmp2 + _tmp5;
+    M[0] = _tmp0 + ARM3_LIT(0.3333333333333333)*_tmp1 + cos_q2 + ARM3_LIT(1.3333333333333333);
+    M[1] = _tmp4;
+    M[2] = _tmp6;
+    M[3] = _tmp4;
+    M[4] = _tmp3;
+    M[5] = _tmp5;
+    M[6] = _tmp6;
+    M[7] = _tmp5;
+    M[8] = ARM3_LIT(0.1111111111111111);
+#else
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real l1 = p->length[0];
+    const arm3_real l2 = p->length[1];
+    const arm3_real m1 = p->mass[0];
+    const arm3_real m2 = p->mass[1];
+    const arm3_real m3 = p->mass[2];
+    const arm3_real r1 = p->com[0];
+    const arm3_real r2 = p->com[1];
+    const arm3_real r3 = p->com[2];
+    const arm3_real I1 = p->inertia[0];
+    const arm3_real I2 = p->inertia[1];
+    const arm3_real I3 = p->inertia[2];
+    const arm3_real _tmp0 = (l1*l1);
+    const arm3_real _tmp1 = l2*m3;
+    const arm3_real _tmp2 = cos_q2*l1*(_tmp1 + m2*r2);
+    const arm3_real _tmp3 = cos_q2*cos_q3 - sin_q2*sin_q3;
+    const arm3_real _tmp4 = _tmp3*l1*m3*r3;
+    const arm3_real _tmp5 = _tmp1*cos_q3*r3;
+    const arm3_real _tmp6 = I3 + m3*(r3*r3);
+    const arm3_real _tmp7 = I2 + ARM3_LIT(2.0)*_tmp5 + _tmp6 + (l2*l2)*m3 + m2*(r2*r2);
+    const arm3_real _tmp8 = _tmp2 + _tmp4 + _tmp7;
+    const arm3_real _tmp9 = _tmp5 + _tmp6;
+    const arm3_real _tmp10 = _tmp4 + _tmp9;
+    const arm3_real _tmp11 = _tmp2 + _tmp4;
+    M[0] = I1 + _tmp0*m2 + _tmp0*m3 + ARM3_LIT(2.0)*_tmp11 + _tmp7 + m1*(r1*r1);
+    M[1] = _tmp8;
+    M[2] = _tmp10;
+    M[3] = _tmp8;
+    M[4] = _tmp7;
+    M[5] = _tmp9;
+    M[6] = _tmp10;
+    M[7] = _tmp9;
+    M[8] = _tmp6;
+#endif
+}
+
+void arm3_coriolis_matrix_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real C[9])
+{
+#ifdef ARM3_FOLD_PARAMS
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    (void)p;
+    const arm3_real _tmp0 = ARM3_LIT(0.16666666666666666)*sin_q3;
+    const arm3_real _tmp1 = _tmp0*dq3;
+    const arm3_real _tmp2 = ARM3_LIT(0.5)*sin_q2;
+    const arm3_real _tmp3 = cos_q2*sin_q3 + cos_q3*sin_q2;
+    const arm3_real _tmp4 = ARM3_LIT(0.16666666666666666)*_tmp3;
+    const arm3_real _tmp5 = _tmp4*dq2 + _tmp4*dq3;
+    const arm3_real _tmp6 = _tmp1 + _tmp2*dq2 + _tmp5;
+    const arm3_real _tmp7 = _tmp4*dq1;
+    const arm3_real _tmp8 = _tmp2*dq1 + _tmp7;
+    const arm3_real _tmp9 = _tmp0*dq1 + _tmp0*dq2;
+    const arm3_real _tmp10 = _tmp1 + _tmp9;
+    const arm3_real _tmp11 = -_tmp1;
+    C[0] = -_tmp6;
+    C[1] = -_tmp6 - _tmp8;
+    C[2] = -_tmp10 - _tmp5 - _tmp7;
+    C[3] = _tmp11 + _tmp8;
+    C[4] = _tmp11;
+    C[5] = -_tmp10;
+    C[6] = _tmp7 + _tmp9;
+    C[7] = _tmp9;
+    C[8] = ARM3_LIT(0.0);
+#else
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    const arm3_real l1 = p->length[0];
+    const arm3_real l2 = p->length[1];
+    const arm3_real m2 = p->mass[1];
+    const arm3_real m3 = p->mass[2];
+    const arm3_real r2 = p->com[1];
+    const arm3_real r3 = p->com[2];
+    const arm3_real _tmp0 = m3*r3;
+    const arm3_real _tmp1 = _tmp0*l2*sin_q3;
+    const arm3_real _tmp2 = _tmp1*dq3;
+    const arm3_real _tmp3 = dq2*l1;
+    const arm3_real _tmp4 = _tmp3*sin_q2;
+    const arm3_real _tmp5 = m2*r2;
+    const arm3_real _tmp6 = l2*m3;
+    const arm3_real _tmp7 = cos_q2*sin_q3 + cos_q3*sin_q2;
+    const arm3_real _tmp8 = _tmp0*_tmp7;
+    const arm3_real _tmp9 = _tmp8*l1;
+    const arm3_real _tmp10 = _tmp3*_tmp8 + _tmp9*dq3;
+    const arm3_real _tmp11 = _tmp10 + _tmp2 + _tmp4*_tmp5 + _tmp4*_tmp6;
+    const arm3_real _tmp12 = _tmp9*dq1;
+    const arm3_real _tmp13 = dq1*l1*sin_q2;
+    const arm3_real _tmp14 = _tmp12 + _tmp13*_tmp5 + _tmp13*_tmp6;
+    const arm3_real _tmp15 = _tmp1*dq1 + _tmp1*dq2;
+    const arm3_real _tmp16 = _tmp15 + _tmp2;
+    const arm3_real _tmp17 = -_tmp2;
+    C[0] = -_tmp11;
+    C[1] = -_tmp11 - _tmp14;
+    C[2] = -_tmp10 - _tmp12 - _tmp16;
+    C[3] = _tmp14 + _tmp17;
+    C[4] = _tmp17;
+    C[5] = -_tmp16;
+    C[6] = _tmp12 + _tmp15;
+    C[7] = _tmp15;
+    C[8] = ARM3_LIT(0.0);
+#endif
+}
+
+void arm3_coriolis_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3])
+{
+#ifdef ARM3_FOLD_PARAMS
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    (void)p;
+    const arm3_real _tmp0 = dq1 + dq2;
+    const arm3_real _tmp1 = (_tmp0*_tmp0);
+    const arm3_real _tmp2 = ARM3_LIT(0.5)*sin_q2;
+    const arm3_real _tmp3 = ARM3_LIT(0.16666666666666666)*((_tmp0 + dq3)*(_tmp0 + dq3));
+    const arm3_real _tmp4 = (dq1*dq1);
+    const arm3_real _tmp5 = cos_q2*sin_q3 + cos_q3*sin_q2;
+    const arm3_real _tmp6 = _tmp1*sin_q3 + _tmp4*_tmp5;
+    const arm3_real _tmp7 = ARM3_LIT(0.16666666666666666)*_tmp6;
+    const arm3_real _tmp8 = _tmp2*_tmp4 - _tmp3*sin_q3 + _tmp7;
+    c[0] = -_tmp1*_tmp2 - _tmp3*_tmp5 + _tmp8;
+    c[1] = _tmp8;
+    c[2] = _tmp7;
+#else
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    const arm3_real l1 = p->length[0];
+    const arm3_real l2 = p->length[1];
+    const arm3_real m2 = p->mass[1];
+    const arm3_real m3 = p->mass[2];
+    const arm3_real r2 = p->com[1];
+    const arm3_real r3 = p->com[2];
+    const arm3_real _tmp0 = dq1 + dq2;
+    const arm3_real _tmp1 = (_tmp0*_tmp0);
+    const arm3_real _tmp2 = l2*m3;
+    const arm3_real _tmp3 = sin_q2*(_tmp2 + m2*r2);
+    const arm3_real _tmp4 = ((_tmp0 + dq3)*(_tmp0 + dq3));
+    const arm3_real _tmp5 = cos_q2*sin_q3 + cos_q3*sin_q2;
+    const arm3_real _tmp6 = _tmp5*m3*r3;
+    const arm3_real _tmp7 = (dq1*dq1)*l1;
+    const arm3_real _tmp8 = _tmp2*r3*sin_q3;
+    const arm3_real _tmp9 = _tmp1*_tmp8 + _tmp6*_tmp7;
+    const arm3_real _tmp10 = _tmp3*_tmp7 - _tmp4*_tmp8 + _tmp9;
+    c[0] = -_tmp1*_tmp3*l1 + _tmp10 - _tmp4*_tmp6*l1;
+    c[1] = _tmp10;
+    c[2] = _tmp9;
+#endif
+}
+
+void arm3_gravity_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real g[3])
+{
+#ifdef ARM3_FOLD_PARAMS
+    const arm3_real sin_q1 = sin_q[0];
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q1 = cos_q[0];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    (void)p;
+    const arm3_real _tmp0 = cos_q1*sin_q2 + cos_q2*sin_q1;
+    const arm3_real _tmp1 = cos_q1*cos_q2 - sin_q1*sin_q2;
+    const arm3_real _tmp2 = -_tmp0*sin_q3 + _tmp1*cos_q3;
+    const arm3_real _tmp3 = ARM3_LIT(4.905)*_tmp2;
+    const arm3_real _tmp4 = ARM3_LIT(14.715)*_tmp1 + _tmp3;
+    g[0] = _tmp4 + ARM3_LIT(24.525)*cos_q1;
+    g[1] = _tmp4;
+    g[2] = _tmp3;
+#else
+    const arm3_real sin_q1 = sin_q[0];
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q1 = cos_q[0];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real l1 = p->length[0];
+    const arm3_real l2 = p->length[1];
+    const arm3_real m1 = p->mass[0];
+    const arm3_real m2 = p->mass[1];
+    const arm3_real m3 = p->mass[2];
+    const arm3_real r1 = p->com[0];
+    const arm3_real r2 = p->com[1];
+    const arm3_real r3 = p->com[2];
+    const arm3_real g0 = p->gravity;
+    const arm3_real _tmp0 = cos_q1*sin_q2 + cos_q2*sin_q1;
+    const arm3_real _tmp1 = cos_q1*cos_q2 - sin_q1*sin_q2;
+    const arm3_real _tmp2 = -_tmp0*sin_q3 + _tmp1*cos_q3;
+    const arm3_real _tmp3 = _tmp2*g0*m3*r3;
+    const arm3_real _tmp4 = _tmp1*g0*(l2*m3 + m2*r2) + _tmp3;
+    g[0] = _tmp4 + cos_q1*g0*(l1*m2 + l1*m3 + m1*r1);
+    g[1] = _tmp4;
+    g[2] = _tmp3;
+#endif
+}
+
+void arm3_mass_coriolis_gravity_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3])
+{
+#ifdef ARM3_FOLD_PARAMS
+    const arm3_real sin_q1 = sin_q[0];
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q1 = cos_q[0];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    (void)p;
+    const arm3_real _tmp0 = ARM3_LIT(0.3333333333333333)*cos_q3;
+    const arm3_real _tmp1 = cos_q2*cos_q3 - sin_q2*sin_q3;
+    const arm3_real _tmp2 = ARM3_LIT(0.16666666666666666)*_tmp1;
+    const arm3_real _tmp3 = _tmp0 + ARM3_LIT(0.5555555555555556);
+    const arm3_real _tmp4 = _tmp2 + _tmp3 + ARM3_LIT(0.5)*cos_q2;
+    const arm3_real _tmp5 = ARM3_LIT(0.16666666666666666)*cos_q3 + ARM3_LIT(0.1111111111111111);
+    const arm3_real _tmp6 = _tmp2 + _tmp5;
+    const arm3_real _tmp7 = dq1 + dq2;
+    const arm3_real _tmp8 = (_tmp7*_tmp7);
+    const arm3_real _tmp9 = ARM3_LIT(0.5)*sin_q2;
+    const arm3_real _tmp10 = ARM3_LIT(0.16666666666666666)*((_tmp7 + dq3)*(_tmp7 + dq3));
+    const arm3_real _tmp11 = (dq1*dq1);
+    const arm3_real _tmp12 = cos_q2*sin_q3 + cos_q3*sin_q2;
+    const arm3_real _tmp13 = _tmp11*_tmp12 + _tmp8*sin_q3;
+    const arm3_real _tmp14 = ARM3_LIT(0.16666666666666666)*_tmp13;
+    const arm3_real _tmp15 = -_tmp10*sin_q3 + _tmp11*_tmp9 + _tmp14;
+    const arm3_real _tmp16 = _tmp1*cos_q1 - _tmp12*sin_q1;
+    const arm3_real _tmp17 = ARM3_LIT(4.905)*_tmp16;
+    const arm3_real _tmp18 = cos_q1*cos_q2 - sin_q1*sin_q2;
+    const arm3_real _tmp19 = _tmp17 + ARM3_LIT(14.715)*_tmp18;
+    M[0] = _tmp0 + ARM3_LIT(0.3333333333333333)*_tmp1 + cos_q2 + ARM3_LIT(1.3333333333333333);
+    M[1] = _tmp4;
+    M[2] = _tmp6;
+    M[3] = _tmp4;
+    M[4] = _tmp3;
+    M[5] = _tmp5;
+    M[6] = _tmp6;
+    M[7] = _tmp5;
+    M[8] = ARM3_LIT(0.1111111111111111);
+    c[0] = -_tmp10*_tmp12 + _tmp15 - _tmp8*_tmp9;
+    c[1] = _tmp15;
+    c[2] = _tmp14;
+    g[0] = _tmp19 + ARM3_LIT(24.525)*cos_q1;
+    g[1] = _tmp19;
+    g[2] = _tmp17;
+#else
+    const arm3_real sin_q1 = sin_q[0];
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q1 = cos_q[0];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    const arm3_real l1 = p->length[0];
+    const arm3_real l2 = p->length[1];
+    const arm3_real m1 = p->mass[0];
+    const arm3_real m2 = p->mass[1];
+    const arm3_real m3 = p->mass[2];
+    const arm3_real r1 = p->com[0];
+    const arm3_real r2 = p->com[1];
+    const arm3_real r3 = p->com[2];
+    const arm3_real I1 = p->inertia[0];
+    const arm3_real I2 = p->inertia[1];
+    const arm3_real I3 = p->inertia[2];
+    const arm3_real g0 = p->gravity;
+    const arm3_real _tmp0 = (l1*l1);
+    const arm3_real _tmp1 = l2*m3;
+    const arm3_real _tmp2 = _tmp1 + m2*r2;
+    const arm3_real _tmp3 = _tmp2*l1;
+    const arm3_real _tmp4 = _tmp3*cos_q2;
+    const arm3_real _tmp5 = l1*m3;
+    const arm3_real _tmp6 = _tmp5*r3;
+    const arm3_real _tmp7 = cos_q2*cos_q3 - sin_q2*sin_q3;
+    const arm3_real _tmp8 = _tmp6*_tmp7;
+    const arm3_real _tmp9 = _tmp1*r3;
+    const arm3_real _tmp10 = _tmp9*cos_q3;
+    const arm3_real _tmp11 = I3 + m3*(r3*r3);
+    const arm3_real _tmp12 = I2 + ARM3_LIT(2.0)*_tmp10 + _tmp11 + (l2*l2)*m3 + m2*(r2*r2);
+    const arm3_real _tmp13 = _tmp12 + _tmp4 + _tmp8;
+    const arm3_real _tmp14 = _tmp10 + _tmp11;
+    const arm3_real _tmp15 = _tmp14 + _tmp8;
+    const arm3_real _tmp16 = dq1 + dq2;
+    const arm3_real _tmp17 = (_tmp16*_tmp16);
+    const arm3_real _tmp18 = _tmp3*sin_q2;
+    const arm3_real _tmp19 = ((_tmp16 + dq3)*(_tmp16 + dq3));
+    const arm3_real _tmp20 = cos_q2*sin_q3 + cos_q3*sin_q2;
+    const arm3_real _tmp21 = _tmp20*_tmp6;
+    const arm3_real _tmp22 = (dq1*dq1);
+    const arm3_real _tmp23 = _tmp9*sin_q3;
+    const arm3_real _tmp24 = _tmp17*_tmp23 + _tmp21*_tmp22;
+    const arm3_real _tmp25 = _tmp18*_tmp22 - _tmp19*_tmp23 + _tmp24;
+    const arm3_real _tmp26 = -_tmp20*sin_q1 + _tmp7*cos_q1;
+    const arm3_real _tmp27 = _tmp26*g0*m3*r3;
+    const arm3_real _tmp28 = cos_q1*cos_q2 - sin_q1*sin_q2;
+    const arm3_real _tmp29 = _tmp2*_tmp28*g0 + _tmp27;
+    const arm3_real _tmp30 = _tmp4 + _tmp8;
+    M[0] = I1 + _tmp0*m2 + _tmp0*m3 + _tmp12 + ARM3_LIT(2.0)*_tmp30 + m1*(r1*r1);
+    M[1] = _tmp13;
+    M[2] = _tmp15;
+    M[3] = _tmp13;
+    M[4] = _tmp12;
+    M[5] = _tmp14;
+    M[6] = _tmp15;
+    M[7] = _tmp14;
+    M[8] = _tmp11;
+    c[0] = -_tmp17*_tmp18 - _tmp19*_tmp21 + _tmp25;
+    c[1] = _tmp25;
+    c[2] = _tmp24;
+    g[0] = _tmp29 + cos_q1*g0*(_tmp5 + l1*m2 + m1*r1);
+    g[1] = _tmp29;
+    g[2] = _tmp27;
+#endif
+}
+
+void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3])
+{
+#ifdef ARM3_FOLD_PARAMS
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    (void)p;
+    const arm3_real _tmp0 = dq1 + dq2;
+    const arm3_real _tmp1 = ARM3_LIT(0.5)*cos_q2;
+    const arm3_real _tmp2 = _tmp0 + dq3;
+    const arm3_real _tmp3 = cos_q2*cos_q3 - sin_q2*sin_q3;
+    const arm3_real _tmp4 = ARM3_LIT(0.16666666666666666)*_tmp3;
+    const arm3_real _tmp5 = ARM3_LIT(0.16666666666666666)*cos_q3;
+    const arm3_real _tmp6 = _tmp0*_tmp5 + _tmp4*dq1 + ARM3_LIT(0.1111111111111111)*dq3;
+    const arm3_real _tmp7 = _tmp1*dq1 + _tmp2*_tmp5 + _tmp6 + ARM3_LIT(0.5555555555555556)*dq2;
+    const arm3_real _tmp8 = dq1 + dq2;
+    momentum[0] = _tmp0*_tmp1 + _tmp2*_tmp4 + _tmp7 + ARM3_LIT(1.3333333333333333)*dq1;
+    momentum[1] = _tmp7 + ARM3_LIT(0.5555555555555556)*dq1;
+    momentum[2] = _tmp6 + ARM3_LIT(0.1111111111111111)*_tmp8;
+#else
+    const arm3_real sin_q2 = sin_q[1];
+    const arm3_real sin_q3 = sin_q[2];
+    const arm3_real cos_q2 = cos_q[1];
+    const arm3_real cos_q3 = cos_q[2];
+    (void)q;
+    const arm3_real dq1 = dq[0];
+    const arm3_real dq2 = dq[1];
+    const arm3_real dq3 = dq[2];
+    const arm3_real l1 = p->length[0];
+    const arm3_real l2 = p->length[1];
+    const arm3_real m1 = p->mass[0];
+    const arm3_real m2 = p->mass[1];
+    const arm3_real m3 = p->mass[2];
+    const arm3_real r1 = p->com[0];
+    const arm3_real r2 = p->com[1];
+    const arm3_real r3 = p->com[2];
+    const arm3_real I1 = p->inertia[0];
+    const arm3_real I2 = p->inertia[1];
+    const arm3_real I3 = p->inertia[2];
+    const arm3_real _tmp0 = (l1*l1);
+    const arm3_real _tmp1 = dq1 + dq2;
+    const arm3_real _tmp2 = l2*m3;
+    const arm3_real _tmp3 = cos_q2*(_tmp2 + m2*r2);
+    const arm3_real _tmp4 = _tmp1 + dq3;
+    const arm3_real _tmp5 = cos_q2*cos_q3 - sin_q2*sin_q3;
+    const arm3_real _tmp6 = _tmp5*m3*r3;
+    const arm3_real _tmp7 = dq1*l1;
+    const arm3_real _tmp8 = _tmp2*cos_q3*r3;
+    const arm3_real _tmp9 = _tmp1*_tmp8 + _tmp4*(I3 + m3*(r3*r3)) + _tmp6*_tmp7;
+    const arm3_real _tmp10 = _tmp1*(I2 + (l2*l2)*m3 + m2*(r2*r2)) + _tmp3*_tmp7 + _tmp4*_tmp8 + _tmp9;
+    momentum[0] = _tmp1*_tmp3*l1 + _tmp10 + _tmp4*_tmp6*l1 + dq1*(I1 + _tmp0*m2 + _tmp0*m3 + m1*(r1*r1));
+    momentum[1] = _tmp10;
+    momentum[2] = _tmp9;
+#endif
+}
+
 void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real tau[3])
 {
 #ifdef ARM3_FOLD_PARAMS

@@ -713,6 +713,126 @@ void arm3_fk_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], con
 void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
 
 /*
+ * arm3_mass_matrix_sc: As arm3_mass_matrix, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   M[9]: inertia matrix (kg m^2), row-major 3 x 3
+ *           [0] M(1,1)  [1] M(1,2)  [2] M(1,3)
+ *           [3] M(2,1)  [4] M(2,2)  [5] M(2,3)
+ *           [6] M(3,1)  [7] M(3,2)  [8] M(3,3)
+ * ops: 41 with parameters from p, 20 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 41 / 16 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_mass_matrix_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real M[9]);
+
+/*
+ * arm3_coriolis_matrix_sc: As arm3_coriolis_matrix, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   C[9]: Coriolis matrix (kg m^2/s), row-major 3 x 3
+ *           [0] C(1,1)  [1] C(1,2)  [2] C(1,3)
+ *           [3] C(2,1)  [4] C(2,2)  [5] C(2,3)
+ *           [6] C(3,1)  [7] C(3,2)  [8] C(3,3)
+ * ops: 42 with parameters from p, 30 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 42 / 30 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_coriolis_matrix_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real C[9]);
+
+/*
+ * arm3_coriolis_torque_sc: As arm3_coriolis_torque, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   c[3]: C(q, dq) dq (N m)
+ *           [0] c1  [1] c2  [2] c3
+ * ops: 30 with parameters from p, 22 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 30 / 22 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_coriolis_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3]);
+
+/*
+ * arm3_gravity_torque_sc: As arm3_gravity_torque, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   g[3]: gravity torque (N m)
+ *           [0] g1  [1] g2  [2] g3
+ * ops: 26 with parameters from p, 17 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 26 / 14 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_gravity_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real g[3]);
+
+/*
+ * arm3_mass_coriolis_gravity_sc: As arm3_mass_coriolis_gravity, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   M[9]: inertia matrix (kg m^2), row-major 3 x 3
+ *           [0] M(1,1)  [1] M(1,2)  [2] M(1,3)
+ *           [3] M(2,1)  [4] M(2,2)  [5] M(2,3)
+ *           [6] M(3,1)  [7] M(3,2)  [8] M(3,3)
+ * out   c[3]: C(q, dq) dq (N m)
+ *           [0] c1  [1] c2  [2] c3
+ * out   g[3]: gravity torque (N m)
+ *           [0] g1  [1] g2  [2] g3
+ * ops: 82 with parameters from p, 56 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 82 / 49 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_mass_coriolis_gravity_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
+
+/*
+ * arm3_momentum_sc: As arm3_momentum, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   momentum[3]: generalised momentum (N m s)
+ *           [0] momentum1  [1] momentum2  [2] momentum3
+ * ops: 50 with parameters from p, 33 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 50 / 30 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
+
+/*
  * arm3_gravity_compensation_sc: As arm3_gravity_compensation, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
  *
  * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)

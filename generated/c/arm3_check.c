@@ -1006,6 +1006,174 @@ int main(int argc, char **argv)
             arm3_real cos_q[3];
             arm3_real q[3];
             int j;
+            arm3_real M[9];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_mass_matrix_sc(sin_q, cos_q, q, pp, M);
+            bad += check_finite(M, 9);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_mass_matrix_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real C[9];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_coriolis_matrix_sc(sin_q, cos_q, q, dq, pp, C);
+            bad += check_finite(C, 9);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_coriolis_matrix_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real c[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_coriolis_torque_sc(sin_q, cos_q, q, dq, pp, c);
+            bad += check_finite(c, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_coriolis_torque_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            int j;
+            arm3_real g[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_gravity_torque_sc(sin_q, cos_q, q, pp, g);
+            bad += check_finite(g, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_gravity_torque_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real M[9];
+            arm3_real c[3];
+            arm3_real g[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_mass_coriolis_gravity_sc(sin_q, cos_q, q, dq, pp, M, c, g);
+            bad += check_finite(M, 9);
+            bad += check_finite(c, 3);
+            bad += check_finite(g, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_mass_coriolis_gravity_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real momentum[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_momentum_sc(sin_q, cos_q, q, dq, pp, momentum);
+            bad += check_finite(momentum, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_momentum_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            int j;
             arm3_real tau[3];
             int nonfinite = 0, bad = 0;
             rng.mode = (int)(next_u64(&rng) % 4);
