@@ -70,6 +70,11 @@ def momentum(m: sp.Matrix, dq: sp.Matrix) -> sp.Matrix:
     return (m * dq).applyfunc(sp.expand)
 
 
-def forward_dynamics(m: sp.Matrix, c: sp.Matrix, g: sp.Matrix, dq: sp.Matrix, tau: sp.Matrix) -> sp.Matrix:
+def forward_dynamics_rhs(c: sp.Matrix, g: sp.Matrix, dq: sp.Matrix, tau: sp.Matrix) -> sp.Matrix:
+    """tau - C dq - g: the right-hand side of M q ddot = tau - C dq - g."""
+    return (tau - c * dq - g).applyfunc(sp.expand)
+
+
+def forward_dynamics(m: sp.Matrix, rhs: sp.Matrix) -> sp.Matrix:
     """q ddot = M^-1 (tau - C dq - g), as a solve over the entries of M."""
-    return symbolic_solve(m, tau - c * dq - g, symmetric=True)
+    return symbolic_solve(m, rhs, symmetric=True)

@@ -107,8 +107,8 @@ def derive_model(n: int, log=None) -> Model:
         e["coriolis_matrix"] = dynamics.coriolis_matrix(e["mass_matrix"], q, dq)
         e["gravity_torque"] = dynamics.gravity_torque(e["potential_energy"], q)
         e["momentum"] = dynamics.momentum(e["mass_matrix"], dq)
-        e["forward_dynamics"] = dynamics.forward_dynamics(
-            e["mass_matrix"], e["coriolis_matrix"], e["gravity_torque"], dq, tau)
+        e["forward_dynamics_rhs"] = dynamics.forward_dynamics_rhs(e["coriolis_matrix"], e["gravity_torque"], dq, tau)
+        e["forward_dynamics"] = dynamics.forward_dynamics(e["mass_matrix"], e["forward_dynamics_rhs"])
     m_, c_, g_ = e["mass_matrix"], e["coriolis_matrix"], e["gravity_torque"]
 
     with stage("manipulability"):

@@ -8,6 +8,7 @@ depends only on the expression trees (never on hash order).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Sequence
 
 import sympy as sp
@@ -28,7 +29,6 @@ class Lowered:
     temps: tuple[tuple[sp.Symbol, sp.Expr], ...]
     outputs: tuple[tuple[sp.Expr, ...], ...]        # one tuple per output Arg, row-major
     ops: int                                         # sympy count_ops over temps + outputs
-    printed_ops: int                                 # the same with each literal one constant, as printed
     calls: int = 0                                   # libm trig calls (sin and cos of one argument: one)
     trig: str = "direct"                             # direct sin/cos of sums, or "joint" (per-joint sincos)
 
@@ -41,6 +41,11 @@ class Lowered:
             for x in out:
                 used |= sp.sympify(x).free_symbols
         return used
+
+    @cached_property
+    def printed_ops(self) -> int:
+        """ops with each literal one constant, as printed (for the header comments)."""
+        return count_printed_ops(self.temps, self.outputs)
 
     @property
     def cost(self) -> int:
@@ -90,7 +95,7 @@ def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = 
         grouped.append(tuple(sp.sympify(x).xreplace(names) for x in reduced[i:i + len(out)]))
         i += len(out)
     calls = libm_calls([e for _, e in temps] + [x for out in grouped for x in out])
-    return Lowered(temps, tuple(grouped), count_ops(temps, grouped), count_printed_ops(temps, grouped), calls, trig)
+    return Lowered(temps, tuple(grouped), count_ops(temps, grouped), calls, trig)
 
 
 class CommonFactors:

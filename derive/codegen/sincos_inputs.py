@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import sympy as sp
 
-from .cse import Lowered, count_ops, count_printed_ops, lower
+from .cse import Lowered, count_ops, lower
 from .dag import rebuild
 from .spec import Arg, FunctionSpec, ModuleSpec
 from .trig import libm_calls
@@ -93,7 +93,7 @@ def substitute_joint_trig(lowered: Lowered, joints, sines, cosines) -> Lowered:
     temps = tuple((names[sym], expr.xreplace(rename)) for sym, expr in kept)
     outputs = tuple(tuple(swap(x).xreplace(rename) for x in out) for out in lowered.outputs)
     calls = libm_calls([e for _, e in temps] + [x for out in outputs for x in out])
-    return Lowered(temps, outputs, count_ops(temps, outputs), count_printed_ops(temps, outputs), calls, TRIG_FORM)
+    return Lowered(temps, outputs, count_ops(temps, outputs), calls, TRIG_FORM)
 
 
 def lower_sincos(module: ModuleSpec, fn: FunctionSpec, variant: FunctionSpec, fold: bool,

@@ -221,11 +221,10 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
          _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)])
     add("momentum", "Generalised momentum M(q) dq.", [q, dq],
         [_vec("momentum", "generalised momentum (N m s)", e["momentum"], structure=FORCE)])
-    rhs = tuple(sp.expand(x) for x in s.tau - e["coriolis_matrix"] * s.dq - e["gravity_torque"])
     add("forward_dynamics", "Joint acceleration M^-1 (tau - C dq - g) of the rigid-body model (no friction).",
         [q, dq, tau_in], [Arg("ddq", (n,), "joint accelerations (rad/s^2)", _vector_labels("ddq", n),
                               tuple(e["forward_dynamics"]), structure=SOLVE,
-                              system=(tuple(e["mass_matrix"]), rhs))])
+                              system=(tuple(e["mass_matrix"]), tuple(e["forward_dynamics_rhs"])))])
     add("manipulability", "Exact manipulability sqrt(det(Jt Jt^T)) of the 2 x n translational Jacobian (Cauchy-Binet).",
         [q], [_scalar("m", "manipulability (m^2)", e["manipulability"])])
     if n == 3:

@@ -57,7 +57,7 @@ def plan_splits(requested: dict[sp.Expr, set[str]]) -> dict[sp.Expr, tuple[sp.Ex
         pending = [a for a in need if a not in split]
         if not pending:
             return split
-        angle = max(pending, key=lambda a: (len(a.args), [-k for k in _order_key(a)]))
+        angle = min(pending, key=lambda a: (-len(a.args), sp.srepr(a)))     # srepr: hash-independent
         terms = sp.Add.make_args(angle)
         best = None
         for size in range(1, len(terms) // 2 + 1):
@@ -72,11 +72,6 @@ def plan_splits(requested: dict[sp.Expr, set[str]]) -> dict[sp.Expr, tuple[sp.Ex
         for part in (first, rest):
             if part.is_Add:
                 need.setdefault(part, set()).update({SIN, COS})
-
-
-def _order_key(angle: sp.Expr) -> tuple:
-    """A hash-independent key: the sum's printed form."""
-    return tuple(ord(ch) for ch in sp.srepr(angle))
 
 
 class JointTrig:

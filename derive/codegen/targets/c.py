@@ -206,6 +206,17 @@ def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
     return {"chunk_decls": decls, "chunk_load": load, "chunk_state": state, "chunk_copy": copy}
 
 
+def _function_entry(cp: CFunctionPrinter, fn: FunctionSpec, with_params: Lowered, folded: Lowered) -> dict:
+    """Name, header comment, prototype and both bodies of one emitted function."""
+    return {
+        "name": f"{cp.prefix}_{fn.name}",
+        "doc": cp.doc_lines(fn, with_params, folded),
+        "prototype": cp.prototype(fn),
+        "body_params": cp.body(fn, with_params, folded=False),
+        "body_folded": cp.body(fn, folded, folded=True),
+    }
+
+
 def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> dict:
     """Template context: printed strings only. lowered[name] = (with params, folded)."""
     cp = CFunctionPrinter(module)
@@ -229,11 +240,7 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
                 batch_params.append(f"{cp.real} *{arg.name}")
                 batch_calls.append(f"{arg.name} + {_c_size(arg)} * i")
         functions.append({
-            "name": f"{cp.prefix}_{fn.name}",
-            "doc": cp.doc_lines(fn, with_params, folded),
-            "prototype": cp.prototype(fn),
-            "body_params": cp.body(fn, with_params, folded=False),
-            "body_folded": cp.body(fn, folded, folded=True),
+            **_function_entry(cp, fn, with_params, folded),
             "batch_prototype": f"void {cp.prefix}_{fn.name}_batch({', '.join(batch_params)})",
             "batch_call": f"{cp.prefix}_{fn.name}({', '.join(batch_calls)});",
             **chunked_batch(cp, fn),
@@ -243,13 +250,7 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
         with_params, folded = lowered[fn.name]
         with_params = lower_sincos(module, fn, variant, False, with_params)
         folded = lower_sincos(module, fn, variant, True, folded)
-        sincos.append({
-            "name": f"{cp.prefix}_{variant.name}",
-            "doc": cp.doc_lines(variant, with_params, folded),
-            "prototype": cp.prototype(variant),
-            "body_params": cp.body(variant, with_params, folded=False),
-            "body_folded": cp.body(variant, folded, folded=True),
-        })
+        sincos.append(_function_entry(cp, variant, with_params, folded))
     defaults = []
     for f in module.params:
         field = f.group if f.index is None else f"{f.group}[{f.index}]"
