@@ -11,12 +11,32 @@ SIM_CC ?= gcc
 SIM_SRC := sim/csrc/sim_loop.c
 SIM_HDR := sim/csrc/sim_loop.h sim/csrc/stage_trig.h
 # No -ffast-math: the loop's NaN/Inf checks rely on IEEE semantics.
-SIM_CFLAGS := -std=c11 -O2 -fPIC -Wall -Wextra
+SIM_CFLAGS_PORTABLE := -std=c11 -O2 -fPIC -Wall -Wextra
+# The library is host-only (the Python that ran `make` loads it), so by default
+# it is built for this CPU: -march=native with fused multiply-add contraction.
+# A step is one long chain of dependent multiply-adds (each RK4 stage waits on
+# the previous stage's forward dynamics), and an FMA halves a multiply-add's
+# latency: the wall row of `make sim-bench` went from 283 to 235 ns a step.
+# The contraction changes results at rounding level only (every sim test's
+# tolerance is far above it). SIM_NATIVE=0, or a compiler without
+# -march=native, gives the portable -O2 build. Detected on first use only.
+SIM_NATIVE_DETECTED = $(if $(shell echo 'int x;' | $(SIM_CC) -march=native -x c -c -o /dev/null - 2>/dev/null && echo y),1,0)
+ifndef SIM_NATIVE
+SIM_NATIVE = $(eval SIM_NATIVE := $(SIM_NATIVE_DETECTED))$(SIM_NATIVE)
+endif
+SIM_CFLAGS = $(if $(filter 1,$(SIM_NATIVE)),-std=c11 -O3 -march=native -ffp-contract=fast -fPIC -Wall -Wextra,$(SIM_CFLAGS_PORTABLE))
+# The flags in use, rewritten only when they change: a prerequisite of every
+# object, so SIM_NATIVE=0 (or back) rebuilds the library.
+SIM_FLAGS_STAMP := $(SIM_BUILD)/cflags
 SIM_LIBS := $(foreach r,$(SIM_ROBOTS),$(SIM_BUILD)/libsim_$(r).so)
 SIM_PY := $(shell find sim -name '*.py' -not -path '*/__pycache__/*')
 SIM_SCENARIOS := $(wildcard sim/scenarios/*.yaml)
 
-.PHONY: sim-lib report sim-bench sim-clean
+.PHONY: sim-lib report sim-bench sim-clean sim-flags-changed
+
+$(SIM_FLAGS_STAMP): sim-flags-changed
+	@mkdir -p $(@D)
+	@echo '$(SIM_CFLAGS)' | cmp -s - $@ || echo '$(SIM_CFLAGS)' > $@
 
 sim-lib: $(SIM_LIBS)
 
@@ -27,17 +47,17 @@ sim-lib: $(SIM_LIBS)
 # regeneration relinks, while the phony target itself would relink every time.
 SIM_GEN_STAMP := $(CODEGEN_STAMP)
 
-$(SIM_BUILD)/%/sim_loop.o: $(SIM_SRC) $(SIM_HDR) $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+$(SIM_BUILD)/%/sim_loop.o: $(SIM_SRC) $(SIM_HDR) $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
 	@mkdir -p $(dir $@)
 	$(SIM_CC) $(SIM_CFLAGS) -Werror -I$(SIM_GEN_DIR) -Isim/csrc -DSIM_ROBOT=$* \
 	    -DSIM_DOF=$(shell echo $* | tr a-z A-Z)_DOF '-DSIM_ROBOT_HEADER="$*.h"' -c $< -o $@
 
-$(SIM_BUILD)/%/model.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+$(SIM_BUILD)/%/model.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
 	@mkdir -p $(dir $@)
 	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
 
 $(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h $(SIM_GEN_DIR)/%.h \
-                               $(SIM_GEN_STAMP) | generate
+                               $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
 	@mkdir -p $(dir $@)
 	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
 
@@ -45,7 +65,7 @@ $(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h 
 # (<NAME>_FOLD_PARAMS); sim_loop.c calls it when a run's parameters are those
 # values. Its *_sc functions are renamed <fn>_folded while compiling, and
 # objcopy makes every other global local, so both builds link into one library.
-$(SIM_BUILD)/%/model_folded.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) | generate
+$(SIM_BUILD)/%/model_folded.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
 	@mkdir -p $(dir $@)
 	@names=$$(grep -o '\b$*_[a-z0-9_]*_sc(' $(SIM_GEN_DIR)/$*.h | tr -d '(' | sort -u); \
 	test -n "$$names" || { echo "$(SIM_GEN_DIR)/$*.h: no *_sc functions to fold"; exit 1; }; \

@@ -48,13 +48,14 @@ class NativeLoop:
     dof: int
 
 
-def library_path(robot_name: str) -> Path:
-    return BUILD_DIR / f"libsim_{robot_name}.so"
+def library_path(robot_name: str, build_dir: Path = BUILD_DIR) -> Path:
+    return Path(build_dir) / f"libsim_{robot_name}.so"
 
 
 @functools.lru_cache(maxsize=None)
-def load(robot_name: str) -> NativeLoop:
-    path = library_path(robot_name)
+def load(robot_name: str, build_dir: Path = BUILD_DIR) -> NativeLoop:
+    """The loop library of robot_name from build_dir (make sim-lib SIM_BUILD=... builds another)."""
+    path = library_path(robot_name, build_dir)
     if not path.exists():
         raise SimulationError(f"{path}: missing; build it with `make sim-lib` (needs generated/c/{robot_name}.c)")
     ffi = cffi.FFI()
@@ -72,17 +73,18 @@ def allocate_record(n: int, n_steps: int) -> dict[str, np.ndarray]:
 
 
 def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | None = None,
-        record: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+        record: dict[str, np.ndarray] | None = None, build_dir: Path = BUILD_DIR) -> dict[str, np.ndarray]:
     """Run the C loop, then derive the output columns; config maps sim_config
     field names to values (arrays or scalars).
 
     Returns the record arrays, each (n_steps + 1, columns); timings (if given)
     gets the seconds of the loop ("loop") and of the derivation ("outputs").
     `record` may pass preallocated arrays (allocate_record), e.g. to time the
-    loop without first-touch page faults. Raises SimulationError with the
-    loop's one-line message on failure.
+    loop without first-touch page faults; build_dir selects another build of
+    the library. Raises SimulationError with the loop's one-line message on
+    failure.
     """
-    native = load(robot_name)
+    native = load(robot_name, build_dir)
     ffi, n = native.ffi, native.dof
     keep = []                                          # buffers must outlive the call
 

@@ -113,57 +113,55 @@ static void params_from_array(const double *a, params_t *p)
 }
 
 /* What a stage needs that depends on its angles alone: their sines and
- * cosines and, with a wall, the TCP pose and Jacobian there. The angles of a
- * stage are known one forward-dynamics call before its velocities (see
- * rk4_step), so all of this is computed early, off the critical path. */
+ * cosines and, with a wall, the penetration depth there and the normal's
+ * row of the Jacobian, w = Jt^T n (so the TCP's normal speed is w . dq and
+ * the contact torque J^T (f n) is f w). The angles of a stage are known one
+ * forward-dynamics call before its velocities (see rk4_step), so all of this
+ * is computed early, off the critical path; what is left for the velocities
+ * is one dot product, one clamp and one scaled add. */
 typedef struct {
     joint_trig t;
-    double pose[3], jac[3 * N];
+    double depth, spring;       /* penetration (m, <= 0 in free space), stiffness * depth (N) */
+    double normal_jac[N];       /* w = Jt^T n (m/rad) */
 } stage_angles;
 
 static void angle_terms(const sim_config *c, const model_build *m, const params_t *p, const double *q,
                         stage_angles *a)
 {
+    if (!c->wall_enabled) return;
     /* Pose and Jacobian in one call: J shares the pose's terms. */
-    if (c->wall_enabled) m->fk_jacobian_sc(a->t.s, a->t.c, q, p, a->pose, a->jac);
+    double pose[3], jac[3 * N];
+    m->fk_jacobian_sc(a->t.s, a->t.c, q, p, pose, jac);
+    a->depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] + (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
+    a->spring = c->wall_stiffness * a->depth;
+    for (int j = 0; j < N; ++j) a->normal_jac[j] = jac[j] * c->wall_normal[0] + jac[N + j] * c->wall_normal[1];
 }
 
 /* Wall contact: one-sided spring-damper on the penetration depth d along the
- * normal; the force only pushes (clamped at 0), so the wall never pulls the
- * TCP back in while it separates. Returns d (0 in free space). */
-static double wall_force(const sim_config *c, const stage_angles *a, const double *dq, double force[2])
+ * normal, f = k d - c v_n; the force only pushes (clamped at 0), so the wall
+ * never pulls the TCP back in while it separates. Returns f (0 in free space). */
+static double wall_normal_force(const sim_config *c, const stage_angles *a, const double *dq)
 {
-    force[0] = force[1] = 0.0;
-    double depth = -((a->pose[0] - c->wall_point[0]) * c->wall_normal[0] +
-                     (a->pose[1] - c->wall_point[1]) * c->wall_normal[1]);
-    if (depth <= 0.0) return 0.0;
-    /* TCP velocity along the normal from the Jacobian already at hand (= tcp_velocity). */
-    double v_n = 0.0;
-    for (int j = 0; j < N; ++j)
-        v_n += (a->jac[j] * c->wall_normal[0] + a->jac[N + j] * c->wall_normal[1]) * dq[j];
-    double f = c->wall_stiffness * depth - c->wall_damping * v_n;
-    if (f < 0.0) f = 0.0;
-    force[0] = f * c->wall_normal[0];
-    force[1] = f * c->wall_normal[1];
-    return depth;
+    if (a->depth <= 0.0) return 0.0;
+    double v_n = 0.0; /* TCP velocity along the normal, w . dq (= n . tcp_velocity) */
+    for (int j = 0; j < N; ++j) v_n += a->normal_jac[j] * dq[j];
+    double f = a->spring - c->wall_damping * v_n;
+    return f > 0.0 ? f : 0.0;
 }
 
-/* Torques of the plant besides the command: friction and J^T F of the wall. */
+/* Torques of the plant besides the command: friction and J^T F of the wall.
+ * Returns the penetration depth (0 in free space). */
 static double plant_torques(const sim_config *c, const stage_angles *a, const double *dq, double friction[N],
                             double contact[N], double force[2])
 {
-    double depth = 0.0;
+    const double f = c->wall_enabled ? wall_normal_force(c, a, dq) : 0.0;
     for (int i = 0; i < N; ++i) {
         friction[i] = -c->joint_damping[i] * dq[i];
-        contact[i] = 0.0;
+        contact[i] = f * (c->wall_enabled ? a->normal_jac[i] : 0.0);
     }
-    force[0] = force[1] = 0.0;
-    if (c->wall_enabled) {
-        depth = wall_force(c, a, dq, force);
-        if (depth > 0.0)
-            for (int j = 0; j < N; ++j) contact[j] = a->jac[j] * force[0] + a->jac[N + j] * force[1];
-    }
-    return depth;
+    force[0] = f * c->wall_normal[0];
+    force[1] = f * c->wall_normal[1];
+    return (c->wall_enabled && a->depth > 0.0) ? a->depth : 0.0;
 }
 
 /* x = [q, dq] with a = its angle terms; xdot = [dq, ddq] with tau held. The
@@ -176,9 +174,8 @@ static void plant_rate(const sim_config *c, const model_build *m, const params_t
     double total[N];
     for (int i = 0; i < N; ++i) total[i] = tau[i] + -c->joint_damping[i] * dq[i];
     if (c->wall_enabled) {
-        double force[2];
-        if (wall_force(c, a, dq, force) > 0.0)
-            for (int j = 0; j < N; ++j) total[j] += a->jac[j] * force[0] + a->jac[N + j] * force[1];
+        const double f = wall_normal_force(c, a, dq);
+        for (int j = 0; j < N; ++j) total[j] += f * a->normal_jac[j];
     }
     m->forward_dynamics_sc(a->t.s, a->t.c, x, dq, total, p, xdot + N);
     memcpy(xdot, dq, sizeof(double) * N);
