@@ -370,12 +370,26 @@ def task_16(runs, ctx):
         start = float(np.linalg.norm(base.trajectory.pose[0, :2] - base.gains.x_d))
         why = (f"{diff * 1e3:.0f} mm at t = {t_diff:.2f} s, not under 1 mm: "
                + ("N tau_0 adds no TCP acceleration at any instant, but it changes dq within ker J, and the "
-                  "dq-dependent Coriolis/centripetal terms and the plant's joint friction then move the TCP "
+                  "dq-dependent Coriolis/centripetal terms, the configuration-dependent task inertia and the "
+                  "plant's joint friction then move the TCP "
                   f"differently during the {start:.1f} m transient (velocity coupling; the TCP difference "
                   "starts one order of t later than the joints'); docs/errata.md, erratum 12" if dynamic else
                   f"this projector also accelerates the TCP directly (up to {acc:.3g} m/s^2)"))
         out.append(_check(f"{name}: largest TCP path difference to the run without (m, at t s)", [diff, t_diff],
                           "TCP unaffected", diff < 1e-3, why))
+    # "the joint angles converge smoothly to their desired values": x_d = FK(q_d)
+    # fixes 2 of the 3 joints' degrees of freedom; damping stops the self-motion
+    # wherever the path leaves it, and nothing pulls it to q_d.
+    r = _by_suffix(runs, "_with_nullspace_damping")
+    q_end = _wrap_deg(np.degrees(r.trajectory.q[-1]))
+    q_d = np.degrees(r.gains.q_d)
+    err = float(np.abs(_wrap_deg(q_end - q_d)).max())
+    tcp_err = float(np.linalg.norm(r.trajectory.pose[-1, :2] - r.gains.x_d))
+    out.append(_check("_with_nullspace_damping: joint angles at t_end (deg), vs q_d", q_end.tolist(),
+                      [float(v) for v in q_d], err < FINAL_ANGLE_TOL_DEG,
+                      f"{err:.0f} deg from q_d, with the TCP {tcp_err * 1e3:.2f} mm from x_d = FK(q_d) and the "
+                      "self-motion at rest: a 2-D task leaves one joint DOF free, damping stops it where the "
+                      "transient leaves it, nothing pulls it to q_d; docs/errata.md, erratum 13"))
     return out
 
 

@@ -92,6 +92,20 @@ def test_erratum_12_task16_tcp_paths_with_and_without_nullspace_damping_differ_b
     assert end < 1e-3, f"both runs should still end at x_d; their TCPs end {end * 1e3:.2f} mm apart"
 
 
+def test_erratum_13_task16_joints_settle_away_from_q_d_with_the_tcp_at_x_d():
+    """The report: 'the joint angles converge smoothly to their desired values'. The
+    TCP reaches x_d = FK(q_d) and the self-motion stops, but at another point of the
+    self-motion manifold: nothing in the law pulls the free joint DOF to q_d."""
+    r = run(DYNAMIC)
+    tr, model = r.trajectory, generated_model(r.scenario.robot)
+    tcp = np.linalg.norm(tr.pose[-1, :2] - r.gains.x_d)
+    assert tcp < 1e-3, f"the TCP should end at x_d; it ends {tcp * 1e3:.2f} mm away"
+    assert np.abs(tr.dq[-1]).max() < SELF_MOTION_SPEED, f"joints still moving at t_end: dq = {tr.dq[-1]}"
+    assert analysis.self_motion_speed(tr, model)[-1] < SELF_MOTION_SPEED, "the self-motion has not settled"
+    err = np.degrees(np.abs(np.angle(np.exp(1j * (tr.q[-1] - r.gains.q_d)))))
+    assert err.max() > 10.0, f"joints end within {err.max():.2f} deg of q_d; the report's claim would hold"
+
+
 REPORT_WITH, REPORT_WITHOUT = "task17_with_singularity_avoidance", "task17_without_singularity_avoidance"
 EXACT_WITH, EXACT_WITHOUT = "task17_exact_measure_with_avoidance", "task17_exact_measure_without_avoidance"
 
