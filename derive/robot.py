@@ -128,6 +128,10 @@ def parse_robot(data, path="<memory>") -> Robot:
     name = data["name"]
     if not isinstance(name, str) or not _C_IDENTIFIER.match(name):
         raise RobotFileError(path, "name", f"must be a valid C identifier, got {name!r}")
+    if name.startswith("_"):
+        # The name prefixes every generated C identifier and, upper-cased, every
+        # macro; a leading underscore makes them reserved identifiers (C11 7.1.3).
+        raise RobotFileError(path, "name", f"{name!r} starts with '_', which the generated C identifiers may not")
     if name in C_KEYWORDS:
         raise RobotFileError(path, "name", f"{name!r} is a C keyword")
     if keyword.iskeyword(name):

@@ -57,6 +57,7 @@ MALFORMED = [
     ("name with a dash", _file(name="arm-3"), "name", "C identifier"),
     ("name is a number", _file(name="42"), "name", "C identifier"),
     ("name is a C keyword", _file(name="double"), "name", "C keyword"),
+    ("name starts with an underscore", _file(name="_arm"), "name", "starts with '_'"),
     ("name is a Python keyword", _file(name="lambda"), "name", "Python keyword"),
     ("one link", _file(links=[_link()]), "links", "at least 2"),
     ("links is a mapping", "name: arm2\ngravity: 9.81\nlinks: {length: 1}\n", "links", "list"),

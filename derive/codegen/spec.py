@@ -25,10 +25,12 @@ class Arg:
     shape: tuple[int, ...]          # () scalar, (n,) vector, (rows, cols) matrix
     doc: str                        # what it holds, with units
     labels: tuple[str, ...]         # meaning of each row-major entry
-    values: tuple[sp.Expr, ...]     # inputs: the symbols; outputs: the expressions
+    # inputs: the symbols; outputs: the expressions. Kept out of repr: printing
+    # the expression trees takes minutes (e.g. in a failing test's traceback).
+    values: tuple[sp.Expr, ...] = field(repr=False)
     in_state: bool = False          # held in the caller-owned observer state
     structure: str | None = None    # outputs: chain rewrite before CSE (structure.FORCE / INERTIA / SOLVE)
-    system: tuple = ()              # SOLVE outputs: (A entries row-major, b entries) with values = A^-1 b
+    system: tuple = field(default=(), repr=False)  # SOLVE outputs: (A entries, b entries), values = A^-1 b
 
     @property
     def size(self) -> int:
