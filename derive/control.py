@@ -2,6 +2,8 @@
 
 Gains are full symbolic matrices (inputs, not constants): the square-root
 damping design gives a full K_d, and users tune off-diagonal terms.
+operational_space_control is an extension beyond the report: the law that
+keeps the TCP decoupled from the nullspace (erratum 12).
 Each law that the report writes without gravity compensation but simulates
 with it (2.3.4, 2.5.7) adds g(q) explicitly, so the function does what its
 task needs; see docs/errata.md.
@@ -9,6 +11,9 @@ task needs; see docs/errata.md.
 from __future__ import annotations
 
 import sympy as sp
+
+from .nullspace import inverse_2x2
+from .simplify import symbolic_solve
 
 
 def gravity_compensation(g: sp.Matrix) -> sp.Matrix:
@@ -39,3 +44,21 @@ def nullspace_damping(projector, d_null, dq) -> sp.Matrix:
 def complete_control(tau_impedance, projector, d_null, dq, tau_avoid) -> sp.Matrix:
     """tau = tau_i + N (-D dq) + N tau_avoid (Problem 2.5.7, sign corrected: erratum 8)."""
     return tau_impedance + nullspace_damping(projector, d_null, dq) + projector * tau_avoid
+
+
+def operational_space_control(jt, jt_dot_dq, m, c_dq, g, friction_dq, x, dx, x_d, k_t, d_t, lam,
+                              tau_null) -> sp.Matrix:
+    """tau = Jt^T Lambda (F - Jt' dq + Jt M^-1 (C dq + B dq)) + g + tau_null (extension, not in the report).
+
+    Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1 is the task-space inertia and F the
+    impedance force of 2.3.4. With the plant M q'' + C q' + g + B q' = tau,
+    x'' = Jt q'' + Jt' q' gives x'' = F exactly for lam = 0, whatever tau_null
+    does in the dynamically consistent nullspace (J M^-1 N = 0): the TCP is
+    decoupled from the self-motion, which the report's 2.5.7 is not (erratum 12).
+    """
+    minv_jt = symbolic_solve(m, jt.T, symmetric=True)           # M^-1 Jt^T, n x 2
+    lam_inv = jt * minv_jt + lam ** 2 * sp.eye(2)                 # Jt M^-1 Jt^T + lam^2 I
+    det = lam_inv[0, 0] * lam_inv[1, 1] - lam_inv[0, 1] * lam_inv[1, 0]
+    task_inertia = inverse_2x2(lam_inv, det)
+    accel = cartesian_force(x, dx, x_d, k_t, d_t) - jt_dot_dq + minv_jt.T * (c_dq + friction_dq)
+    return jt.T * (task_inertia * accel) + g + tau_null

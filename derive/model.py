@@ -31,6 +31,7 @@ class Gains:
     lam: sp.Symbol          # damping of the pseudo-inverse / projector Gram matrices
     k_i: sp.Matrix
     dt: sp.Symbol
+    b: sp.Matrix            # joint viscous friction the operational-space law compensates
 
     @classmethod
     def for_dof(cls, n: int) -> "Gains":
@@ -42,6 +43,7 @@ class Gains:
             k_s=sp.Symbol("k_s", **scalar), m_threshold=sp.Symbol("m_threshold", **scalar),
             eps=sp.Symbol("eps", **scalar), lam=sp.Symbol("lam", **scalar),
             k_i=matrix("K_I", n, n), dt=sp.Symbol("dt", **scalar),
+            b=vector("b", n, nonnegative=True),
         )
 
 
@@ -147,6 +149,10 @@ def derive_model(n: int, log=None) -> Model:
         # (sign and regularisation corrected: errata 5 and 8).
         e["complete_control_report"] = control.complete_control(
             e["cartesian_impedance"], n_static, k.d_null, dq, e["singularity_avoidance_report"])
+        friction_dq = sp.Matrix([k.b[i] * dq[i] for i in range(n)])
+        e["operational_space_control"] = control.operational_space_control(
+            jt, e["jacobian_dot_times_dq"][:2, :], m_, (c_ * dq).applyfunc(sp.expand), g_, friction_dq, x, dx,
+            k.x_d, k.k_t, k.d_t, k.lam, e["nullspace_damping"])
 
     with stage("observer"):
         e["momentum_rate"] = observer.momentum_rate(c_, g_, dq, tau, model.tau_ext)

@@ -14,7 +14,7 @@ from .manipulability import manipulability_squared
 from .simplify import symbolic_solve
 
 
-def _inverse_2x2(a: sp.Matrix, det: sp.Expr) -> sp.Matrix:
+def inverse_2x2(a: sp.Matrix, det: sp.Expr) -> sp.Matrix:
     return sp.Matrix([[a[1, 1], -a[0, 1]], [-a[1, 0], a[0, 0]]]) / det
 
 
@@ -23,7 +23,7 @@ def pseudo_inverse(jt: sp.Matrix, lam: sp.Symbol) -> sp.Matrix:
     gram = (jt * jt.T).applyfunc(sp.expand)
     damped = gram + lam ** 2 * sp.eye(2)
     det = manipulability_squared(jt) + lam ** 2 * gram.trace() + lam ** 4
-    return jt.T * _inverse_2x2(damped, det)
+    return jt.T * inverse_2x2(damped, det)
 
 
 def projector_static(jt: sp.Matrix, j_pinv: sp.Matrix) -> sp.Matrix:
@@ -39,4 +39,4 @@ def projector_dynamic(jt: sp.Matrix, m: sp.Matrix, lam: sp.Symbol) -> sp.Matrix:
     minv_jt = symbolic_solve(m, jt.T, symmetric=True)          # M^-1 J^T, n x 2
     lam_inv = jt * minv_jt + lam ** 2 * sp.eye(2)                # J M^-1 J^T + lam^2 I
     det = lam_inv[0, 0] * lam_inv[1, 1] - lam_inv[0, 1] * lam_inv[1, 0]
-    return sp.eye(jt.cols) - jt.T * _inverse_2x2(lam_inv, det) * minv_jt.T
+    return sp.eye(jt.cols) - jt.T * inverse_2x2(lam_inv, det) * minv_jt.T

@@ -34,6 +34,7 @@ class ResolvedGains:
     eps: float
     lam: float
     K_I: np.ndarray | None
+    friction: np.ndarray | None     # operational_space_control: the joint friction it compensates
 
 
 def resolve(scenario: Scenario, model) -> ResolvedGains:
@@ -47,4 +48,6 @@ def resolve(scenario: Scenario, model) -> ResolvedGains:
         x_d = np.asarray(model.fk(c.q_d))[:2]
     return ResolvedGains(controller=c.type, q_d=c.q_d, x_d=x_d, K_p=c.K_p, K_d=k_d, K=c.K, D=c.D,
                          D_null=c.D_null, k_s=c.k_s, m_threshold=c.m_threshold, eps=c.eps, lam=c.lam,
-                         K_I=scenario.observer_gain)
+                         K_I=scenario.observer_gain,
+                         friction=(None if c.type != "operational_space_control" else
+                                   scenario.joint_damping if c.friction is None else c.friction))

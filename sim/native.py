@@ -21,7 +21,7 @@ BUILD_DIR = ROOT / "build" / "sim"
 CONTROLLER_CODES = {
     "none": 0, "gravity_compensation": 1, "joint_pd": 2, "joint_pd_uncompensated": 3,
     "cartesian_impedance": 4, "complete_control": 5, "complete_control_static": 6,
-    "complete_control_report": 7,
+    "complete_control_report": 7, "operational_space_control": 8,
 }
 # Record arrays: name -> columns per row (n means the joint count).
 RECORD_FIELDS = {

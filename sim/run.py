@@ -42,6 +42,7 @@ def loop_config(scenario: Scenario, gains: ResolvedGains, noise: dict) -> dict:
         "q_d": _flat(gains.q_d), "K_p": _flat(gains.K_p), "K_d": _flat(gains.K_d),
         "x_d": _flat(gains.x_d), "K": _flat(gains.K), "D": _flat(gains.D), "D_null": _flat(gains.D_null),
         "k_s": gains.k_s, "m_threshold": gains.m_threshold, "eps": gains.eps, "lam": gains.lam,
+        "friction": _flat(gains.friction),
         "K_I": _flat(gains.K_I), "noise_q": _flat(noise["q"]), "noise_dq": _flat(noise["dq"]),
         "wall_enabled": 0,
     }

@@ -37,10 +37,11 @@ CONTROLLERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "complete_control": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
     "complete_control_static": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
     "complete_control_report": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
+    "operational_space_control": (("K", "D", "D_null"), ("lam", "friction")),
 }
 JOINT_TARGET_CONTROLLERS = ("joint_pd", "joint_pd_uncompensated")
 CARTESIAN_CONTROLLERS = ("cartesian_impedance", "complete_control", "complete_control_static",
-                         "complete_control_report")
+                         "complete_control_report", "operational_space_control")
 DAMPING_DESIGNS = ("sqrt_damping", "symmetric_damping")
 FIGURE_PANELS = ("joints", "torques", "tcp_pose", "tcp_velocity", "tcp_path", "observer", "manipulability")
 
@@ -78,6 +79,7 @@ class Controller:
     m_threshold: float = 0.0
     eps: float = 1e-6
     lam: float = 0.0
+    friction: np.ndarray | None = None     # operational_space_control's b (None: the plant's joint damping)
 
 
 @dataclass(frozen=True)
@@ -244,12 +246,14 @@ def _controller(r: _Reader, raw, n: int) -> Controller:
         if "D_null" in required:
             kw["D_null"] = r.gain("controller.D_null", raw["D_null"], n)
             for key in ("k_s", "m_threshold", "eps", "lam"):
-                if key in raw:
+                if key in raw and key in optional:
                     kw[key] = r.number(f"controller.{key}", raw[key], minimum=0.0)
             if kw.get("k_s", 0.0) > 0 and kw.get("m_threshold", 0.0) <= 0:
                 r.fail("controller.m_threshold", "must be > 0 when k_s > 0 (the avoidance is active below it)")
             if kw.get("k_s", 0.0) > 0 and kw.get("eps", 1e-6) <= 0:
                 r.fail("controller.eps", "must be > 0 when k_s > 0 (it keeps the torque finite at m = 0)")
+        if "friction" in raw:
+            kw["friction"] = r.vector("controller.friction", raw["friction"], n, minimum=0.0)
     return Controller(**kw)
 
 

@@ -377,6 +377,7 @@ def task_16(runs, ctx):
                   f"this projector also accelerates the TCP directly (up to {acc:.3g} m/s^2)"))
         out.append(_check(f"{name}: largest TCP path difference to the run without (m, at t s)", [diff, t_diff],
                           "TCP unaffected", diff < 1e-3, why))
+    out += _task_16_operational_space(runs, model, settle, base)
     # "the joint angles converge smoothly to their desired values": x_d = FK(q_d)
     # fixes 2 of the 3 joints' degrees of freedom; damping stops the self-motion
     # wherever the path leaves it, and nothing pulls it to q_d.
@@ -391,6 +392,32 @@ def task_16(runs, ctx):
                       "self-motion at rest: a 2-D task leaves one joint DOF free, damping stops it where the "
                       "transient leaves it, nothing pulls it to q_d; docs/errata.md, erratum 13"))
     return out
+
+
+def _task_16_operational_space(runs, model, settle, report_base) -> list:
+    """The same start and gains under operational_space_control (an extension): the law
+    that cancels the task inertia and the velocity terms, with and without D_null."""
+    damped, undamped = _by_suffix(runs, "_operational_space_damped"), _by_suffix(runs, "_operational_space_undamped")
+    report_damped = _by_suffix(runs, "_with_nullspace_damping")
+    acc = float(analysis.nullspace_tcp_acceleration(damped.trajectory, model).max())
+    gap = np.linalg.norm(damped.trajectory.pose[:, :2] - undamped.trajectory.pose[:, :2], axis=1)
+    report_gap = np.linalg.norm(report_damped.trajectory.pose[:, :2] - report_base.trajectory.pose[:, :2], axis=1)
+    diff, t_diff = float(gap.max()), float(damped.trajectory.t[gap.argmax()])
+    dt_ms = damped.scenario.dt * 1e3
+    s_d, s_u = settle[damped.scenario.name], settle[undamped.scenario.name]
+    return [
+        _check("operational-space law: max |J M^-1 (tau - tau_task)| over every step (m/s^2)", acc,
+               "no TCP interference", acc < 1e-10, "the nullspace torque accelerates the TCP"),
+        _check("operational-space law: largest TCP path difference, D_null = 5 I vs 0 (m, at t s)", [diff, t_diff],
+               "TCP unaffected", diff < 1e-3,
+               f"{diff * 1e3:.1f} mm at t = {t_diff:.2f} s ({report_gap.max() / diff:.0f}x less than the report's "
+               f"law): the law decouples the TCP in continuous time; what is left is the torque held over each "
+               f"{dt_ms:g} ms step, O(dt) (it halves with dt: tests/test_sim_nullspace.py)"),
+        _check("operational-space law: self-motion settles (|dq| in ker J < "
+               f"{SELF_MOTION_SPEED} rad/s) at t (s), with vs without D_null", [s_d, s_u],
+               "converges faster", s_d < s_u,
+               "with the TCP decoupled, the self-motion's own dynamics settle it as fast without D_null"),
+    ]
 
 
 def _wrapped_q2(run: Run) -> np.ndarray:

@@ -106,6 +106,38 @@ def test_erratum_13_task16_joints_settle_away_from_q_d_with_the_tcp_at_x_d():
     assert err.max() > 10.0, f"joints end within {err.max():.2f} deg of q_d; the report's claim would hold"
 
 
+OSC_DAMPED, OSC_UNDAMPED = "task16_operational_space_damped", "task16_operational_space_undamped"
+
+
+def _osc_tcp_gap(dt: float) -> float:
+    """Largest TCP distance between the operational-space runs with and without
+    D_null, compared at the millisecond grid both dt share."""
+    every = int(round(1e-3 / dt))
+    a, b = run(OSC_DAMPED, dt=dt).trajectory, run(OSC_UNDAMPED, dt=dt).trajectory
+    return float(np.linalg.norm(a.pose[::every, :2] - b.pose[::every, :2], axis=1).max())
+
+
+def test_operational_space_nullspace_torque_adds_no_tcp_acceleration_in_the_loop():
+    acc, tr = _tcp_acceleration_of_nullspace_torque(OSC_DAMPED)
+    assert np.abs(tr.tau_nullspace).max() > 1.0, "the nullspace torque is not exercised (max |N tau_0| < 1 N m)"
+    k = acc.argmax()
+    assert acc.max() < 1e-10, f"|J M^-1 N tau_0| = {acc[k]:.3g} m/s^2 at t = {tr.t[k]:.3f} s (step {k})"
+
+
+def test_operational_space_law_leaves_only_the_torque_holds_first_order_tcp_difference():
+    """Decoupled in continuous time, the law's runs with and without D_null part only
+    by holding the torque over a step: the gap halves with dt, and at 1 ms it is
+    far below the report's law's 156 mm (erratum 12)."""
+    gap_1, gap_half = _osc_tcp_gap(1e-3), _osc_tcp_gap(5e-4)
+    assert 1.7 < gap_1 / gap_half < 2.3, (f"TCP gap {gap_1 * 1e3:.3f} mm at 1 ms, {gap_half * 1e3:.3f} mm at 0.5 ms: "
+                                          f"ratio {gap_1 / gap_half:.2f}, expected ~2 (first order in dt)")
+    base, damped = run(WITHOUT).trajectory, run(DYNAMIC).trajectory
+    report_gap = np.linalg.norm(damped.pose[:, :2] - base.pose[:, :2], axis=1).max()
+    assert gap_1 < report_gap / 20, f"operational space {gap_1 * 1e3:.2f} mm vs the report's law {report_gap * 1e3:.1f} mm"
+    end = np.linalg.norm(run(OSC_DAMPED).trajectory.pose[-1, :2] - run(OSC_DAMPED).gains.x_d)
+    assert end < 1e-6, f"the operational-space run ends {end * 1e3:.4f} mm from x_d"
+
+
 REPORT_WITH, REPORT_WITHOUT = "task17_with_singularity_avoidance", "task17_without_singularity_avoidance"
 EXACT_WITH, EXACT_WITHOUT = "task17_exact_measure_with_avoidance", "task17_exact_measure_without_avoidance"
 

@@ -13,7 +13,8 @@ from sim.__main__ import main
 from sim.scenario import ScenarioError, load_scenario, parse_scenario
 from sim_helpers import SCENARIOS, scenario_data
 
-TASKS_WITH_RUNS = {2: 1, 3: 1, 4: 1, 5: 3, 6: 1, 7: 3, 8: 2, 9: 3, 10: 2, 11: 1, 12: 3, 16: 3, 17: 4}
+# Task 16: the report's law (dynamic projector, static projector, none) + operational space (with, without).
+TASKS_WITH_RUNS = {2: 1, 3: 1, 4: 1, 5: 3, 6: 1, 7: 3, 8: 2, 9: 3, 10: 2, 11: 1, 12: 3, 16: 5, 17: 4}
 
 BASE = {"robot": "../../robots/planar3.yaml", "duration": 1.0, "dt": 0.001, "q0_deg": [90, -45, 35],
         "controller": {"type": "cartesian_impedance", "x_d": [-0.5, 0.5], "K": 40, "D": 50},
@@ -74,6 +75,12 @@ MALFORMED = [
                                                             "m_threshold": 0.03, "eps": 0}},
      "controller.eps", "must be > 0"),
     ("figures_unknown_panel", {**BASE, "figures": ["bode"]}, "figures", "expected a list of panels"),
+    ("osc_negative_friction", {**BASE, "controller": {"type": "operational_space_control", "x_d": [0, 0.5], "K": 15,
+                                                      "D": 4, "D_null": 5, "friction": [1, -1, 1]}},
+     "controller.friction[1]", ">= 0"),
+    ("osc_avoidance_gain", {**BASE, "controller": {"type": "operational_space_control", "x_d": [0, 0.5], "K": 15,
+                                                   "D": 4, "D_null": 5, "k_s": 0.01}},
+     "controller.k_s", "unknown key"),
 ]
 
 

@@ -32,7 +32,7 @@ SINCOS_FUNCTIONS = (
     "fk", "jacobian", "fk_jacobian", "forward_dynamics",
     "mass_matrix", "coriolis_matrix", "coriolis_torque", "gravity_torque", "mass_coriolis_gravity", "momentum",
     "gravity_compensation", "joint_pd", "joint_pd_uncompensated", "cartesian_impedance",
-    "complete_control", "complete_control_static", "complete_control_report",
+    "complete_control", "complete_control_static", "complete_control_report", "operational_space_control",
     "observer_init", "observer_step",
 )
 SUFFIX = "_sc"

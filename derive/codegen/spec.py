@@ -166,6 +166,7 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     eps_grad = _scalar("eps", "smoothing of sqrt(m^2 + eps^2) (m^2)", k.eps)
     eps_avoid = _scalar("eps", "regulariser added to m^2 (m^4)", k.eps)
     lam = _scalar("lam", "damping of the 2x2 Gram matrix inverse (m)", k.lam)
+    friction = _vec("b", "joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)", k.b)
     k_i = _mat("K_I", "observer gain (1/s)", k.k_i)
     dt = _scalar("dt", "observer step (s)", k.dt)
     sigma_in = Arg("sigma", (n,), "observer integral state p(0) + int(...) (N m s)",
@@ -267,6 +268,11 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         add("complete_control_report", "The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| "
             "(sign of the avoidance term and its regularisation corrected, errata 5 and 8).",
             complete_inputs, [tau_out(e["complete_control_report"])], [eps_avoid_reg, lam_static])
+    add("operational_space_control", "Operational-space law (extension, not in the report): "
+        "Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, "
+        "Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx "
+        "whatever the nullspace does (erratum 12).",
+        [q, dq, x_d, k_t, d_t, friction, d_null, lam], [tau_out(e["operational_space_control"])], [lam_dynamic])
 
     sigma_out = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True,
                     structure=FORCE)

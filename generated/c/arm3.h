@@ -583,6 +583,37 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
 void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
 /*
+ * arm3_operational_space_control: Operational-space law (extension, not in the report): Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx whatever the nullspace does (erratum 12).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    b[3]: joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)
+ *           [0] b1  [1] b2  [2] b3
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 445 with parameters from p, 411 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 445 / 402 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
  * arm3_observer_init: Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
  *
  * in    q[3]: joint angles (rad)
@@ -1044,6 +1075,41 @@ void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real c
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_operational_space_control_sc: As arm3_operational_space_control, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    x_d[2]: TCP position target [x, y] (m)
+ *           [0] x_d  [1] y_d
+ * in    K[4]: Cartesian stiffness (N/m), rows/cols x, y, row-major 2 x 2
+ *           [0] K(1,1)  [1] K(1,2)
+ *           [2] K(2,1)  [3] K(2,2)
+ * in    D[4]: Cartesian damping (N s/m), rows/cols x, y, row-major 2 x 2
+ *           [0] D(1,1)  [1] D(1,2)
+ *           [2] D(2,1)  [3] D(2,2)
+ * in    b[3]: joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)
+ *           [0] b1  [1] b2  [2] b3
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 439 with parameters from p, 405 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 439 / 396 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_operational_space_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
 /*
  * arm3_observer_init_sc: As arm3_observer_init, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.

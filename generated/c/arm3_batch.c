@@ -1684,6 +1684,106 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
 #endif
 }
 
+void arm3_operational_space_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *b, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real x_d_in[2][ARM3_BATCH_CHUNK];
+    arm3_real K_in[4][ARM3_BATCH_CHUNK];
+    arm3_real D_in[4][ARM3_BATCH_CHUNK];
+    arm3_real b_in[3][ARM3_BATCH_CHUNK];
+    arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
+    arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            x_d_in[0][k] = x_d[2 * (start + k) + 0];
+            x_d_in[1][k] = x_d[2 * (start + k) + 1];
+            K_in[0][k] = K[4 * (start + k) + 0];
+            K_in[1][k] = K[4 * (start + k) + 1];
+            K_in[2][k] = K[4 * (start + k) + 2];
+            K_in[3][k] = K[4 * (start + k) + 3];
+            D_in[0][k] = D[4 * (start + k) + 0];
+            D_in[1][k] = D[4 * (start + k) + 1];
+            D_in[2][k] = D[4 * (start + k) + 2];
+            D_in[3][k] = D[4 * (start + k) + 3];
+            b_in[0][k] = b[3 * (start + k) + 0];
+            b_in[1][k] = b[3 * (start + k) + 1];
+            b_in[2][k] = b[3 * (start + k) + 2];
+            D_null_in[0][k] = D_null[9 * (start + k) + 0];
+            D_null_in[1][k] = D_null[9 * (start + k) + 1];
+            D_null_in[2][k] = D_null[9 * (start + k) + 2];
+            D_null_in[3][k] = D_null[9 * (start + k) + 3];
+            D_null_in[4][k] = D_null[9 * (start + k) + 4];
+            D_null_in[5][k] = D_null[9 * (start + k) + 5];
+            D_null_in[6][k] = D_null[9 * (start + k) + 6];
+            D_null_in[7][k] = D_null[9 * (start + k) + 7];
+            D_null_in[8][k] = D_null[9 * (start + k) + 8];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real x_d_k[2];
+            x_d_k[0] = x_d_in[0][k];
+            x_d_k[1] = x_d_in[1][k];
+            arm3_real K_k[4];
+            K_k[0] = K_in[0][k];
+            K_k[1] = K_in[1][k];
+            K_k[2] = K_in[2][k];
+            K_k[3] = K_in[3][k];
+            arm3_real D_k[4];
+            D_k[0] = D_in[0][k];
+            D_k[1] = D_in[1][k];
+            D_k[2] = D_in[2][k];
+            D_k[3] = D_in[3][k];
+            arm3_real b_k[3];
+            b_k[0] = b_in[0][k];
+            b_k[1] = b_in[1][k];
+            b_k[2] = b_in[2][k];
+            arm3_real D_null_k[9];
+            D_null_k[0] = D_null_in[0][k];
+            D_null_k[1] = D_null_in[1][k];
+            D_null_k[2] = D_null_in[2][k];
+            D_null_k[3] = D_null_in[3][k];
+            D_null_k[4] = D_null_in[4][k];
+            D_null_k[5] = D_null_in[5][k];
+            D_null_k[6] = D_null_in[6][k];
+            D_null_k[7] = D_null_in[7][k];
+            D_null_k[8] = D_null_in[8][k];
+            arm3_real tau_k[3];
+            arm3_operational_space_control(q_k, dq_k, x_d_k, K_k, D_k, b_k, D_null_k, lam[start + k], p, tau_k);
+            tau_chunk[0][k] = tau_k[0];
+            tau_chunk[1][k] = tau_k[1];
+            tau_chunk[2][k] = tau_k[2];
+        }
+        for (k = 0; k < n; ++k) {
+            tau[3 * (start + k) + 0] = tau_chunk[0][k];
+            tau[3 * (start + k) + 1] = tau_chunk[1][k];
+            tau[3 * (start + k) + 2] = tau_chunk[2][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_operational_space_control(q + 3 * i, dq + 3 * i, x_d + 2 * i, K + 4 * i, D + 4 * i, b + 3 * i, D_null + 9 * i, lam[i], p, tau + 3 * i);
+    }
+#endif
+}
+
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s)
 {
 #ifdef ARM3_BATCH_SIMD

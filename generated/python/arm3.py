@@ -2118,6 +2118,205 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     return tau
 
 
+def operational_space_control(q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=None):
+    """Operational-space law (extension, not in the report): Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx whatever the nullspace does (erratum 12).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        x_d (..., 2): TCP position target [x, y] (m)
+        K (..., 2, 2): Cartesian stiffness (N/m), rows/cols x, y
+        D (..., 2, 2): Cartesian damping (N s/m), rows/cols x, y
+        b (..., 3): joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: robot parameters (default: the robot file's values)
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    params = DEFAULT_PARAMS if params is None else params
+    q = _as_input(q, (3,), 'operational_space_control', 'q')
+    dq = _as_input(dq, (3,), 'operational_space_control', 'dq')
+    x_d = _as_input(x_d, (2,), 'operational_space_control', 'x_d')
+    K = _as_input(K, (2, 2), 'operational_space_control', 'K')
+    D = _as_input(D, (2, 2), 'operational_space_control', 'D')
+    b = _as_input(b, (3,), 'operational_space_control', 'b')
+    D_null = _as_input(D_null, (3, 3), 'operational_space_control', 'D_null')
+    lam = _as_input(lam, (), 'operational_space_control', 'lam')
+    _warn_if_zero(lam, 'operational_space_control', 'lam')
+    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (b, 1), (D_null, 2), (lam, 0))
+    l1 = params.length[0]
+    l2 = params.length[1]
+    l3 = params.length[2]
+    m1 = params.mass[0]
+    m2 = params.mass[1]
+    m3 = params.mass[2]
+    r1 = params.com[0]
+    r2 = params.com[1]
+    r3 = params.com[2]
+    I1 = params.inertia[0]
+    I2 = params.inertia[1]
+    I3 = params.inertia[2]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    x_d1 = x_d[..., 0]
+    x_d2 = x_d[..., 1]
+    K_1_1 = K[..., 0, 0]
+    K_1_2 = K[..., 0, 1]
+    K_2_1 = K[..., 1, 0]
+    K_2_2 = K[..., 1, 1]
+    D_1_1 = D[..., 0, 0]
+    D_1_2 = D[..., 0, 1]
+    D_2_1 = D[..., 1, 0]
+    D_2_2 = D[..., 1, 1]
+    b1 = b[..., 0]
+    b2 = b[..., 1]
+    b3 = b[..., 2]
+    D_null_1_1 = D_null[..., 0, 0]
+    D_null_1_2 = D_null[..., 0, 1]
+    D_null_1_3 = D_null[..., 0, 2]
+    D_null_2_1 = D_null[..., 1, 0]
+    D_null_2_2 = D_null[..., 1, 1]
+    D_null_2_3 = D_null[..., 1, 2]
+    D_null_3_1 = D_null[..., 2, 0]
+    D_null_3_2 = D_null[..., 2, 1]
+    D_null_3_3 = D_null[..., 2, 2]
+    lam = lam
+    _tmp0 = numpy.cos(q1)
+    _tmp1 = numpy.sin(q2)
+    _tmp2 = numpy.cos(q2)
+    _tmp3 = numpy.sin(q1)
+    _tmp4 = numpy.sin(q3)
+    _tmp5 = numpy.cos(q3)
+    _tmp6 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp7 = _tmp6*l2
+    _tmp8 = _tmp1*_tmp5 + _tmp2*_tmp4
+    _tmp9 = -_tmp1*_tmp4 + _tmp2*_tmp5
+    _tmp10 = _tmp0*_tmp9 - _tmp3*_tmp8
+    _tmp11 = _tmp10*l3
+    _tmp12 = _tmp11 + _tmp7
+    _tmp13 = m3*r3
+    _tmp14 = _tmp13*l1
+    _tmp15 = _tmp14*_tmp9
+    _tmp16 = _tmp2*l1
+    _tmp17 = m2*r2
+    _tmp18 = _tmp16*_tmp17
+    _tmp19 = l2*m3
+    _tmp20 = _tmp16*_tmp19
+    _tmp21 = _tmp13*l2
+    _tmp22 = _tmp21*_tmp5
+    _tmp23 = I3 + m3*r3**2
+    _tmp24 = I2 + 2.0*_tmp22 + _tmp23 + l2**2*m3 + m2*r2**2
+    _tmp25 = _tmp15 + _tmp18 + _tmp20 + _tmp24
+    _tmp26 = l1**2
+    _tmp27 = _tmp15 + _tmp18 + _tmp20
+    _tmp28 = 1.0/(I1 + _tmp24 + _tmp26*m2 + _tmp26*m3 + 2.0*_tmp27 + m1*r1**2)
+    _tmp29 = 1.0/(_tmp24 - _tmp25**2*_tmp28)
+    _tmp30 = _tmp22 + _tmp23
+    _tmp31 = _tmp15 + _tmp30
+    _tmp32 = _tmp25*_tmp28
+    _tmp33 = _tmp30 - _tmp31*_tmp32
+    _tmp34 = 1.0/(_tmp23 - _tmp28*_tmp31**2 - _tmp29*_tmp33**2)
+    _tmp35 = _tmp0*_tmp8 + _tmp3*_tmp9
+    _tmp36 = _tmp35*l3
+    _tmp37 = _tmp3*l1
+    _tmp38 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp39 = _tmp38*l2
+    _tmp40 = _tmp36 + _tmp39
+    _tmp41 = _tmp37 + _tmp40
+    _tmp42 = -_tmp41
+    _tmp43 = _tmp32*_tmp42 + _tmp40
+    _tmp44 = _tmp29*_tmp33
+    _tmp45 = _tmp28*_tmp42
+    _tmp46 = _tmp34*(-_tmp31*_tmp45 - _tmp36 + _tmp43*_tmp44)
+    _tmp47 = _tmp29*(-_tmp33*_tmp46 - _tmp43)
+    _tmp48 = -_tmp25*_tmp47 - _tmp31*_tmp46 - _tmp41
+    _tmp49 = _tmp0*l1
+    _tmp50 = _tmp12 + _tmp49
+    _tmp51 = _tmp28*_tmp50
+    _tmp52 = _tmp11*_tmp46 + _tmp12*_tmp47 + _tmp48*_tmp51
+    _tmp53 = -_tmp52
+    _tmp54 = -_tmp40
+    _tmp55 = _tmp12 - _tmp32*_tmp50
+    _tmp56 = _tmp34*(_tmp10*l3 - _tmp31*_tmp51 - _tmp44*_tmp55)
+    _tmp57 = _tmp29*(-_tmp33*_tmp56 + _tmp55)
+    _tmp58 = -_tmp25*_tmp57 - _tmp31*_tmp56 + _tmp50
+    _tmp59 = -_tmp36*_tmp56 + _tmp45*_tmp58 + _tmp54*_tmp57
+    _tmp60 = lam**2
+    _tmp61 = _tmp11*_tmp56 + _tmp12*_tmp57 + _tmp51*_tmp58 + _tmp60
+    _tmp62 = -_tmp36*_tmp46 + _tmp45*_tmp48 + _tmp47*_tmp54 + _tmp60
+    _tmp63 = 1.0/(-_tmp52*_tmp59 + _tmp61*_tmp62)
+    _tmp64 = _tmp50*_tmp63
+    _tmp65 = _tmp42*_tmp63
+    _tmp66 = _tmp53*_tmp64 + _tmp61*_tmp65
+    _tmp67 = _tmp28*_tmp48
+    _tmp68 = -_tmp59
+    _tmp69 = _tmp62*_tmp64 + _tmp65*_tmp68
+    _tmp70 = _tmp28*_tmp58
+    _tmp71 = _tmp66*_tmp67 + _tmp69*_tmp70 + (-1.0)
+    _tmp72 = _tmp47*_tmp66 + _tmp57*_tmp69
+    _tmp73 = _tmp46*_tmp66 + _tmp56*_tmp69
+    _tmp74 = _tmp36*dq3
+    _tmp75 = _tmp42*dq1 + _tmp54*dq2 - _tmp74
+    _tmp76 = _tmp11*dq3
+    _tmp77 = _tmp12*dq2 + _tmp50*dq1 + _tmp76
+    _tmp78 = _tmp50 - x_d1
+    _tmp79 = _tmp41 - x_d2
+    _tmp80 = dq1**2
+    _tmp81 = dq2**2
+    _tmp82 = dq3**2
+    _tmp83 = _tmp14*_tmp8
+    _tmp84 = _tmp80*_tmp83
+    _tmp85 = _tmp21*_tmp4
+    _tmp86 = 2.0*dq1
+    _tmp87 = _tmp86*dq2
+    _tmp88 = _tmp80*_tmp85 + _tmp81*_tmp85 + _tmp84 + _tmp85*_tmp87 + b3*dq3
+    _tmp89 = _tmp1*l1
+    _tmp90 = _tmp80*_tmp89
+    _tmp91 = _tmp82*_tmp85
+    _tmp92 = _tmp85*dq3
+    _tmp93 = _tmp86*_tmp92
+    _tmp94 = 2.0*dq2
+    _tmp95 = _tmp92*_tmp94
+    _tmp96 = _tmp17*_tmp90 + _tmp19*_tmp90 + _tmp84 - _tmp91 - _tmp93 - _tmp95 + b2*dq2
+    _tmp97 = _tmp81*_tmp89
+    _tmp98 = _tmp87*_tmp89
+    _tmp99 = _tmp83*dq3
+    _tmp100 = -_tmp17*_tmp97 - _tmp17*_tmp98 - _tmp19*_tmp97 - _tmp19*_tmp98 - _tmp81*_tmp83 - _tmp82*_tmp83 - _tmp83*_tmp87 - _tmp86*_tmp99 - _tmp91 - _tmp93 - _tmp94*_tmp99 - _tmp95 + b1*dq1
+    _tmp101 = _tmp63*(-D_1_1*_tmp75 - D_1_2*_tmp77 - K_1_1*_tmp78 - K_1_2*_tmp79 + _tmp100*_tmp67 + _tmp11*_tmp80 + _tmp11*_tmp81 + _tmp11*_tmp82 + _tmp11*_tmp87 + _tmp46*_tmp88 + _tmp47*_tmp96 + _tmp49*_tmp80 + _tmp7*_tmp80 + _tmp7*_tmp81 + _tmp7*_tmp87 + _tmp76*_tmp86 + _tmp76*_tmp94)
+    _tmp102 = _tmp63*(-D_2_1*_tmp75 - D_2_2*_tmp77 - K_2_1*_tmp78 - K_2_2*_tmp79 + _tmp100*_tmp70 + _tmp36*_tmp80 + _tmp36*_tmp81 + _tmp36*_tmp82 + _tmp36*_tmp87 + _tmp37*_tmp80 + _tmp39*_tmp80 + _tmp39*_tmp81 + _tmp39*_tmp87 + _tmp56*_tmp88 + _tmp57*_tmp96 + _tmp74*_tmp86 + _tmp74*_tmp94)
+    _tmp103 = _tmp101*_tmp53 + _tmp102*_tmp62
+    _tmp104 = _tmp101*_tmp61 + _tmp102*_tmp68
+    _tmp105 = _tmp49*g0
+    _tmp106 = _tmp10*_tmp13*g0
+    _tmp107 = _tmp106 + _tmp17*_tmp6*g0 + _tmp7*g0*m3
+    _tmp108 = _tmp12*_tmp63
+    _tmp109 = _tmp54*_tmp63
+    _tmp110 = _tmp108*_tmp53 + _tmp109*_tmp61
+    _tmp111 = _tmp108*_tmp62 + _tmp109*_tmp68
+    _tmp112 = _tmp110*_tmp67 + _tmp111*_tmp70
+    _tmp113 = _tmp110*_tmp47 + _tmp111*_tmp57 + (-1.0)
+    _tmp114 = _tmp110*_tmp46 + _tmp111*_tmp56
+    _tmp115 = _tmp11*_tmp63
+    _tmp116 = _tmp36*_tmp63
+    _tmp117 = _tmp115*_tmp53 - _tmp116*_tmp61
+    _tmp118 = _tmp115*_tmp62 - _tmp116*_tmp68
+    _tmp119 = _tmp117*_tmp67 + _tmp118*_tmp70
+    _tmp120 = _tmp117*_tmp47 + _tmp118*_tmp57
+    _tmp121 = _tmp117*_tmp46 + _tmp118*_tmp56 + (-1.0)
+    tau = numpy.empty(batch + (3,))
+    tau[..., 0] = _tmp0*g0*m1*r1 + _tmp103*_tmp50 + _tmp104*_tmp42 + _tmp105*m2 + _tmp105*m3 + _tmp107 + dq1*(D_null_1_1*_tmp71 + D_null_2_1*_tmp72 + D_null_3_1*_tmp73) + dq2*(D_null_1_2*_tmp71 + D_null_2_2*_tmp72 + D_null_3_2*_tmp73) + dq3*(D_null_1_3*_tmp71 + D_null_2_3*_tmp72 + D_null_3_3*_tmp73)
+    tau[..., 1] = _tmp103*_tmp12 + _tmp104*_tmp54 + _tmp107 + dq1*(D_null_1_1*_tmp112 + D_null_2_1*_tmp113 + D_null_3_1*_tmp114) + dq2*(D_null_1_2*_tmp112 + D_null_2_2*_tmp113 + D_null_3_2*_tmp114) + dq3*(D_null_1_3*_tmp112 + D_null_2_3*_tmp113 + D_null_3_3*_tmp114)
+    tau[..., 2] = _tmp103*_tmp11 - _tmp104*_tmp36 + _tmp106 + dq1*(D_null_1_1*_tmp119 + D_null_2_1*_tmp120 + D_null_3_1*_tmp121) + dq2*(D_null_1_2*_tmp119 + D_null_2_2*_tmp120 + D_null_3_2*_tmp121) + dq3*(D_null_1_3*_tmp119 + D_null_2_3*_tmp120 + D_null_3_3*_tmp121)
+    return tau
+
+
 def observer_init(q, dq, *, params=None):
     """Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
 

@@ -97,6 +97,7 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
 void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose);
@@ -128,6 +129,7 @@ void arm3_singularity_avoidance_report_batch(size_t count, const arm3_real *q, c
 void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_operational_space_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *b, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
 """
@@ -603,6 +605,31 @@ class Library:
         count = int(numpy.prod(batch, dtype=numpy.int64))
         tau = numpy.empty(batch + (3,), dtype=self.dtype)
         self.lib.arm3_complete_control_report_batch(count, self._ptr(q), self._ptr(dq), self._ptr(x_d), self._ptr(K), self._ptr(D), self._ptr(D_null), self._ptr(k_s), self._ptr(m_threshold), self._ptr(eps), self._ptr(lam), self._params(params), self._ptr(tau))
+        return tau
+
+    def operational_space_control(self, q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=None):
+        """Operational-space law (extension, not in the report): Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx whatever the nullspace does (erratum 12). (one C call per batch; see arm3.py)."""
+        q = _as_input(q, (3,), 'operational_space_control', 'q')
+        dq = _as_input(dq, (3,), 'operational_space_control', 'dq')
+        x_d = _as_input(x_d, (2,), 'operational_space_control', 'x_d')
+        K = _as_input(K, (2, 2), 'operational_space_control', 'K')
+        D = _as_input(D, (2, 2), 'operational_space_control', 'D')
+        b = _as_input(b, (3,), 'operational_space_control', 'b')
+        D_null = _as_input(D_null, (3, 3), 'operational_space_control', 'D_null')
+        lam = _as_input(lam, (), 'operational_space_control', 'lam')
+        _warn_if_zero(lam, 'operational_space_control', 'lam')
+        batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (b, 1), (D_null, 2), (lam, 0))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        x_d = self._contiguous(x_d, batch, (2,))
+        K = self._contiguous(K, batch, (2, 2))
+        D = self._contiguous(D, batch, (2, 2))
+        b = self._contiguous(b, batch, (3,))
+        D_null = self._contiguous(D_null, batch, (3, 3))
+        lam = self._contiguous(lam, batch, ())
+        count = int(numpy.prod(batch, dtype=numpy.int64))
+        tau = numpy.empty(batch + (3,), dtype=self.dtype)
+        self.lib.arm3_operational_space_control_batch(count, self._ptr(q), self._ptr(dq), self._ptr(x_d), self._ptr(K), self._ptr(D), self._ptr(b), self._ptr(D_null), self._ptr(lam), self._params(params), self._ptr(tau))
         return tau
 
     def observer_init(self, q, dq, *, params=None):
@@ -1083,6 +1110,26 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
+
+
+def operational_space_control(q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=None):
+    """Operational-space law (extension, not in the report): Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx whatever the nullspace does (erratum 12).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        x_d (..., 2): TCP position target [x, y] (m)
+        K (..., 2, 2): Cartesian stiffness (N/m), rows/cols x, y
+        D (..., 2, 2): Cartesian damping (N s/m), rows/cols x, y
+        b (..., 3): joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: robot parameters (default: the robot file's values)
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    return _default().operational_space_control(q, dq, x_d, K, D, b, D_null, lam, params=params)
 
 
 def observer_init(q, dq, *, params=None):

@@ -39,7 +39,8 @@ int sim_dof(void) { return N; }
 #define SIM_MODEL_FUNCTIONS(X)                                                                       \
     X(fk_jacobian_sc) X(forward_dynamics_sc) X(gravity_compensation_sc) X(joint_pd_sc)              \
     X(joint_pd_uncompensated_sc) X(cartesian_impedance_sc) X(complete_control_sc)                   \
-    X(complete_control_static_sc) X(complete_control_report_sc) X(observer_init_sc) X(observer_step_sc)
+    X(complete_control_static_sc) X(complete_control_report_sc) X(operational_space_control_sc)              \
+    X(observer_init_sc) X(observer_step_sc)
 
 #define SIM_DECLARE_FOLDED(fn) extern __typeof__(GEN(fn)) FOLDED(fn);
 SIM_MODEL_FUNCTIONS(SIM_DECLARE_FOLDED)
@@ -265,6 +266,9 @@ static void control(const sim_config *c, const model_build *m, const params_t *p
         m->complete_control_report_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
                                         c->lam, p, tau);
         break;
+    case SIM_CTRL_OPERATIONAL_SPACE:
+        m->operational_space_control_sc(s, co, q, dq, c->x_d, c->K, c->D, c->friction, c->D_null, c->lam, p, tau);
+        break;
     default:
         for (int i = 0; i < N; ++i) tau[i] = 0.0;
         break;
@@ -291,13 +295,14 @@ static int check_config(const sim_config *c, const sim_record *r, char *message,
              (!c->q_d || !c->K_p || !c->K_d)) missing = "q_d, K_p or K_d";
     else if (c->controller >= SIM_CTRL_CARTESIAN_IMPEDANCE && (!c->x_d || !c->K || !c->D)) missing = "x_d, K or D";
     else if (c->controller >= SIM_CTRL_COMPLETE_CONTROL && !c->D_null) missing = "D_null";
+    else if (c->controller == SIM_CTRL_OPERATIONAL_SPACE && !c->friction) missing = "friction";
     else if (!r->q || !r->dq || !r->q_meas || !r->dq_meas || !r->tau || !r->tau_hat) missing = "a state record array";
     if (missing) {
         if (message && len) snprintf(message, len, "config: %s not given", missing);
         return SIM_BAD_CONFIG;
     }
     if (!(c->dt > 0.0) || c->n_steps < 0 || c->controller < SIM_CTRL_NONE ||
-        c->controller > SIM_CTRL_COMPLETE_CONTROL_REPORT) {
+        c->controller > SIM_CTRL_OPERATIONAL_SPACE) {
         if (message && len) snprintf(message, len, "config: dt must be > 0, n_steps >= 0, controller known");
         return SIM_BAD_CONFIG;
     }
@@ -391,7 +396,11 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
     for (long k = 0; k < rows; ++k) {
         const double *q = r->q + k * N, *dq = r->dq + k * N;
         double *task = r->tau_task + k * N;
-        if (c->controller >= SIM_CTRL_COMPLETE_CONTROL)  /* every complete_control* law */
+        if (c->controller == SIM_CTRL_OPERATIONAL_SPACE) {
+            static const double no_damping[N * N];
+            GEN(operational_space_control)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, c->friction,
+                                           no_damping, c->lam, &p, task);
+        } else if (c->controller >= SIM_CTRL_COMPLETE_CONTROL) /* every complete_control* law */
             GEN(cartesian_impedance)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, &p, task);
         else
             memcpy(task, r->tau + k * N, sizeof(double) * N);

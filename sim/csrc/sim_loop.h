@@ -24,7 +24,8 @@ enum sim_controller {
     SIM_CTRL_CARTESIAN_IMPEDANCE = 4,  /* cartesian_impedance */
     SIM_CTRL_COMPLETE_CONTROL = 5,     /* complete_control (dynamically consistent N) */
     SIM_CTRL_COMPLETE_CONTROL_STATIC = 6, /* complete_control_static */
-    SIM_CTRL_COMPLETE_CONTROL_REPORT = 7  /* complete_control_report (static N, m = l1 l2 |sin q2|) */
+    SIM_CTRL_COMPLETE_CONTROL_REPORT = 7, /* complete_control_report (static N, m = l1 l2 |sin q2|) */
+    SIM_CTRL_OPERATIONAL_SPACE = 8     /* operational_space_control (extension: TCP decoupled from the nullspace) */
 };
 
 /* Status codes of sim_run (message says more). */
@@ -47,7 +48,8 @@ typedef struct {
     const double *x_d;         /* 2       Cartesian laws */
     const double *K, *D;       /* 4       Cartesian laws */
     const double *D_null;      /* n*n     complete_control* */
-    double k_s, m_threshold, eps, lam; /* complete_control* */
+    double k_s, m_threshold, eps, lam; /* complete_control*; lam also operational_space_control */
+    const double *friction;    /* n       operational_space_control: the joint friction b it compensates */
     const double *K_I;         /* n*n observer gain, or NULL for no observer */
     int wall_enabled;
     double wall_point[2], wall_normal[2]; /* free space: (x - point) . normal >= 0; unit normal */
@@ -67,7 +69,8 @@ typedef struct {
     double *tau_hat;           /* n  observer estimate at t_k: updated with the measurement at t_k and the
                                       torque of [t_k-1, t_k] (0 without observer) */
     /* derived by sim_outputs: */
-    double *tau_task;          /* n  cartesian_impedance part of a complete_control torque; = tau otherwise */
+    double *tau_task;          /* n  the law without its nullspace torque (complete_control*: cartesian_impedance;
+                                      operational_space_control: D_null = 0); = tau otherwise */
     double *tau_contact;       /* n  J^T F of the wall at the true state */
     double *tau_friction;      /* n  -D dq */
     double *pose;              /* 3  x, y, phi of the TCP */
