@@ -135,6 +135,11 @@ def nullspace_tcp_acceleration(tr: Trajectory, model) -> np.ndarray:
     return np.abs(jt @ ddq)[:, :, 0].max(axis=1)
 
 
+def tcp_gap(a: Trajectory, b: Trajectory) -> np.ndarray:
+    """Distance (m) between the TCP positions of two runs on the same time grid, per row."""
+    return np.linalg.norm(a.pose[:, :2] - b.pose[:, :2], axis=1)
+
+
 def last_time_above(t: np.ndarray, signal: np.ndarray, level: float) -> float:
     above = np.nonzero(signal > level)[0]
     return float(t[above[-1]]) if above.size else 0.0

@@ -150,6 +150,26 @@ def figure(scenario: Scenario, gains: ResolvedGains, tr: Trajectory):
     return fig
 
 
+def save_tcp_gap_figure(series, path: Path, bound: float) -> None:
+    """Task 16: the TCP distance between runs with and without nullspace damping, per law (log scale)."""
+    fig, ax = plt.subplots(figsize=(WIDTH, 3.2))
+    try:
+        for label, t, gap in series:
+            ax.semilogy(t, np.maximum(gap * 1e3, 1e-9), lw=1.2, label=label)
+        ax.axhline(bound * 1e3, color="k", ls="--", lw=0.8, label=f"{bound * 1e3:g} mm")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("TCP distance (mm)")
+        ax.set_ylim(1e-6, None)
+        ax.grid(True, lw=0.3, which="both")
+        ax.legend(fontsize=7, loc="upper right")
+        ax.set_title("Task 16: TCP path with vs without nullspace damping", fontsize=10)
+        fig.subplots_adjust(left=0.11, right=0.97, top=0.9, bottom=0.15)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=DPI, format="png")
+    finally:
+        plt.close(fig)
+
+
 def save_figure(scenario: Scenario, gains: ResolvedGains, tr: Trajectory, path: Path) -> None:
     fig = figure(scenario, gains, tr)
     try:

@@ -19,7 +19,7 @@ from pathlib import Path
 from . import verdicts
 from .files import write_text
 from .model import generated_model
-from .plots import save_figure
+from .plots import save_figure, save_tcp_gap_figure
 from .run import Run, simulate
 from .scenario import Scenario, load_scenario
 from .trajectory import write_csv
@@ -50,6 +50,16 @@ def write_run_outputs(runs: list[Run], out: Path, workers: int = FIGURE_WORKERS)
     else:
         for job in jobs:
             _write_run(job)
+
+
+def write_task_figures(runs: list[Run], out: Path) -> dict[int, list[str]]:
+    """Figures that compare the runs of one task; {task: [file names in out]}."""
+    figures: dict[int, list[str]] = {}
+    gaps = verdicts.task16_tcp_gaps(runs)
+    if gaps:
+        save_tcp_gap_figure(gaps, out / "task16_tcp_gap.png", verdicts.TASK16_TCP_BOUND)
+        figures[16] = ["task16_tcp_gap.png"]
+    return figures
 
 
 def build_summary(runs: list[Run]) -> dict:
@@ -94,6 +104,8 @@ def render_html(summary: dict) -> str:
             parts.append(f"<tr><td>{e(c['what'])}</td><td>{e(_fmt(c['ours']))}</td><td>{e(_fmt(c['report']))}</td>"
                          f"<td class='{c['verdict']}'>{c['verdict']}</td><td>{e(c['reason'])}</td></tr>")
         parts.append("</table>")
+        for name in task.get("figures", []):
+            parts.append(f"<p><img src='{e(name)}' alt='{e(name)}'></p>")
         for run in task["runs"]:
             parts.append(f"<div class='run'><img src='{e(run['scenario'])}/figure.png' alt='{e(run['scenario'])}'>"
                          f"<div class='side'><h3>{e(run['title'] or run['scenario'])}</h3>"
@@ -123,6 +135,10 @@ def make_report(out: Path, scenarios: list[Scenario] | None = None, log=print, w
     staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         write_run_outputs(runs, staging, workers)
+        task_figures = write_task_figures(runs, staging)
+        for task in summary["tasks"]:
+            if task["task"] in task_figures:
+                task["figures"] = task_figures[task["task"]]
         t_out = time.perf_counter()
         summary["timing_s"] = {"simulate": round(t_sim - t_start, 3), "outputs": round(t_out - t_sim, 3)}
         write_text(staging / "summary.json", json.dumps(summary, indent=1) + "\n")

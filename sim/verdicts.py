@@ -24,6 +24,7 @@ TABLE_TOL = 0.01                    # Task 7: the report prints two decimals
 UNDERDAMPED_OVERSHOOT_PCT = 5.0     # a response with more overshoot than this is oscillatory
 NO_OVERSHOOT_PCT = 1.0              # ... and with less than this it has none
 SELF_MOTION_SPEED = 0.01            # rad/s: below this the nullspace motion counts as settled
+TASK16_TCP_BOUND = 1e-3             # m: issue 4's bound on the TCP paths' difference with / without damping
 AVOIDANCE_M_BOUND = 0.03            # Task 17 (exact-measure variant): the exact m stays above this
 REPORT_AVOIDANCE_M_FRACTION = 0.5   # Task 17: with avoidance m_kin = l1 l2 |sin q2| stays above this x threshold
 DETECTION_FRACTION = 0.5            # Tasks 11/12: detected when |tau_hat| reaches half the contact torque
@@ -343,6 +344,28 @@ def task_12(runs, ctx):
     ]
 
 
+# Task 16's pairs of runs, with and without nullspace damping: (label, with, without) name suffixes.
+TASK16_PAIRS = (
+    ("report's law, dynamic projector", "_with_nullspace_damping", "_without_nullspace_damping"),
+    ("report's law, static projector", "_with_static_nullspace_damping", "_without_nullspace_damping"),
+    ("operational-space law", "_operational_space_damped", "_operational_space_undamped"),
+)
+
+
+def task16_tcp_gaps(runs) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(label, t, TCP distance between the runs with and without damping) per pair present."""
+    names = {r.scenario.name for r in runs if r.scenario.task == 16}
+    out = []
+    for label, with_, without in TASK16_PAIRS:
+        try:
+            a, b = _by_suffix(runs, "task16" + with_), _by_suffix(runs, "task16" + without)
+        except KeyError:
+            continue
+        if {a.scenario.name, b.scenario.name} <= names:
+            out.append((label, a.trajectory.t, analysis.tcp_gap(a.trajectory, b.trajectory)))
+    return out
+
+
 def task_16(runs, ctx):
     out = []
     base = _by_suffix(runs, "without_nullspace_damping")
@@ -354,9 +377,8 @@ def task_16(runs, ctx):
     for name in ("_with_nullspace_damping", "_with_static_nullspace_damping"):
         r = _by_suffix(runs, name)
         acc = float(analysis.nullspace_tcp_acceleration(r.trajectory, model).max())
-        diff = float(np.linalg.norm(r.trajectory.pose[:, :2] - base.trajectory.pose[:, :2], axis=1).max())
-        t_diff = float(r.trajectory.t[np.linalg.norm(r.trajectory.pose[:, :2] - base.trajectory.pose[:, :2],
-                                                     axis=1).argmax()])
+        gap = analysis.tcp_gap(r.trajectory, base.trajectory)
+        diff, t_diff = float(gap.max()), float(r.trajectory.t[gap.argmax()])
         out.append(_check(f"{name}: self-motion settles (|dq| in ker J < {SELF_MOTION_SPEED} rad/s) at t (s), "
                           "vs without", [settle[r.scenario.name], settle[base.scenario.name]],
                           "converges faster", settle[r.scenario.name] < settle[base.scenario.name],
@@ -368,7 +390,7 @@ def task_16(runs, ctx):
                           "the nullspace torque accelerates the TCP" if dynamic
                           else "static projector shows no interference"))
         start = float(np.linalg.norm(base.trajectory.pose[0, :2] - base.gains.x_d))
-        why = (f"{diff * 1e3:.0f} mm at t = {t_diff:.2f} s, not under 1 mm: "
+        why = (f"{diff * 1e3:.0f} mm at t = {t_diff:.2f} s, not under {TASK16_TCP_BOUND * 1e3:g} mm: "
                + ("N tau_0 adds no TCP acceleration at any instant, but it changes dq within ker J, and the "
                   "dq-dependent Coriolis/centripetal terms, the configuration-dependent task inertia and the "
                   "plant's joint friction then move the TCP "
@@ -376,7 +398,7 @@ def task_16(runs, ctx):
                   "starts one order of t later than the joints'); docs/errata.md, erratum 12" if dynamic else
                   f"this projector also accelerates the TCP directly (up to {acc:.3g} m/s^2)"))
         out.append(_check(f"{name}: largest TCP path difference to the run without (m, at t s)", [diff, t_diff],
-                          "TCP unaffected", diff < 1e-3, why))
+                          "TCP unaffected", diff < TASK16_TCP_BOUND, why))
     out += _task_16_operational_space(runs, model, settle, base)
     # "the joint angles converge smoothly to their desired values": x_d = FK(q_d)
     # fixes 2 of the 3 joints' degrees of freedom; damping stops the self-motion
@@ -400,8 +422,8 @@ def _task_16_operational_space(runs, model, settle, report_base) -> list:
     damped, undamped = _by_suffix(runs, "_operational_space_damped"), _by_suffix(runs, "_operational_space_undamped")
     report_damped = _by_suffix(runs, "_with_nullspace_damping")
     acc = float(analysis.nullspace_tcp_acceleration(damped.trajectory, model).max())
-    gap = np.linalg.norm(damped.trajectory.pose[:, :2] - undamped.trajectory.pose[:, :2], axis=1)
-    report_gap = np.linalg.norm(report_damped.trajectory.pose[:, :2] - report_base.trajectory.pose[:, :2], axis=1)
+    gap = analysis.tcp_gap(damped.trajectory, undamped.trajectory)
+    report_gap = analysis.tcp_gap(report_damped.trajectory, report_base.trajectory)
     diff, t_diff = float(gap.max()), float(damped.trajectory.t[gap.argmax()])
     dt_ms = damped.scenario.dt * 1e3
     s_d, s_u = settle[damped.scenario.name], settle[undamped.scenario.name]
@@ -409,7 +431,7 @@ def _task_16_operational_space(runs, model, settle, report_base) -> list:
         _check("operational-space law: max |J M^-1 (tau - tau_task)| over every step (m/s^2)", acc,
                "no TCP interference", acc < 1e-10, "the nullspace torque accelerates the TCP"),
         _check("operational-space law: largest TCP path difference, D_null = 5 I vs 0 (m, at t s)", [diff, t_diff],
-               "TCP unaffected", diff < 1e-3,
+               "TCP unaffected", diff < TASK16_TCP_BOUND,
                f"{diff * 1e3:.1f} mm at t = {t_diff:.2f} s ({report_gap.max() / diff:.0f}x less than the report's "
                f"law): the law decouples the TCP in continuous time; what is left is the torque held over each "
                f"{dt_ms:g} ms step, O(dt) (it halves with dt: tests/test_sim_nullspace.py)"),

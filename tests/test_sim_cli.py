@@ -125,3 +125,16 @@ def test_a_failing_report_leaves_the_previous_report_untouched(small_report):
     assert after == before, "the previous report changed"
     leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(".report")]
     assert not leftovers, f"staging directories left behind: {leftovers}"
+
+
+def test_task16_report_compares_the_tcp_gap_of_both_laws_in_one_figure(tmp_path):
+    """The Task 16 section carries a figure of the TCP distance between the runs with
+    and without nullspace damping, one curve per law (report's, static, operational space)."""
+    names = sorted(p.stem for p in SCENARIOS.glob("task16_*.yaml"))
+    assert len(names) == 5, names
+    out = tmp_path / "report"
+    summary = make_report(out, [load_scenario(SCENARIOS / f"{n}.yaml") for n in names], log=lambda _: None, workers=1)
+    t16 = next(t for t in summary["tasks"] if t["task"] == 16)
+    assert t16.get("figures") == ["task16_tcp_gap.png"], t16.get("figures")
+    assert (out / "task16_tcp_gap.png").read_bytes()[:8] == PNG_MAGIC
+    assert "src='task16_tcp_gap.png'" in (out / "index.html").read_text(encoding="utf-8")
