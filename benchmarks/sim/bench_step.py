@@ -43,6 +43,7 @@ CASES = {
     "impedance + observer (Task 10, no wall)": "task10_observer_no_wall",
     "impedance + observer + wall contact (Task 10)": "task10_observer_wall",
     "complete_control, no observer (Task 16)": "task16_with_nullspace_damping",
+    "operational_space_control, no observer (Task 16)": "task16_operational_space_damped",
 }
 
 
