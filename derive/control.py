@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .nullspace import inverse_2x2
-from .simplify import symbolic_solve
+from .nullspace import task_space_inertia
 
 
 def gravity_compensation(g: sp.Matrix) -> sp.Matrix:
@@ -56,9 +55,6 @@ def operational_space_control(jt, jt_dot_dq, m, c_dq, g, friction_dq, x, dx, x_d
     does in the dynamically consistent nullspace (J M^-1 N = 0): the TCP is
     decoupled from the self-motion, which the report's 2.5.7 is not (erratum 12).
     """
-    minv_jt = symbolic_solve(m, jt.T, symmetric=True)           # M^-1 Jt^T, n x 2
-    lam_inv = jt * minv_jt + lam ** 2 * sp.eye(2)                 # Jt M^-1 Jt^T + lam^2 I
-    det = lam_inv[0, 0] * lam_inv[1, 1] - lam_inv[0, 1] * lam_inv[1, 0]
-    task_inertia = inverse_2x2(lam_inv, det)
+    minv_jt, task_inertia = task_space_inertia(jt, m, lam)     # M^-1 Jt^T (n x 2), Lambda
     accel = cartesian_force(x, dx, x_d, k_t, d_t) - jt_dot_dq + minv_jt.T * (c_dq + friction_dq)
     return jt.T * (task_inertia * accel) + g + tau_null

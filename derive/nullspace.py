@@ -14,7 +14,7 @@ from .manipulability import manipulability_squared
 from .simplify import symbolic_solve
 
 
-def inverse_2x2(a: sp.Matrix, det: sp.Expr) -> sp.Matrix:
+def _inverse_2x2(a: sp.Matrix, det: sp.Expr) -> sp.Matrix:
     return sp.Matrix([[a[1, 1], -a[0, 1]], [-a[1, 0], a[0, 0]]]) / det
 
 
@@ -23,7 +23,7 @@ def pseudo_inverse(jt: sp.Matrix, lam: sp.Symbol) -> sp.Matrix:
     gram = (jt * jt.T).applyfunc(sp.expand)
     damped = gram + lam ** 2 * sp.eye(2)
     det = manipulability_squared(jt) + lam ** 2 * gram.trace() + lam ** 4
-    return jt.T * inverse_2x2(damped, det)
+    return jt.T * _inverse_2x2(damped, det)
 
 
 def projector_static(jt: sp.Matrix, j_pinv: sp.Matrix) -> sp.Matrix:
@@ -31,12 +31,18 @@ def projector_static(jt: sp.Matrix, j_pinv: sp.Matrix) -> sp.Matrix:
     return sp.eye(jt.cols) - jt.T * j_pinv.T
 
 
+def task_space_inertia(jt: sp.Matrix, m: sp.Matrix, lam: sp.Symbol) -> tuple[sp.Matrix, sp.Matrix]:
+    """(M^-1 J^T, Lambda) with Lambda = (J M^-1 J^T + lam^2 I)^-1, the task-space inertia for lam = 0."""
+    minv_jt = symbolic_solve(m, jt.T, symmetric=True)          # M^-1 J^T, n x 2
+    lam_inv = jt * minv_jt + lam ** 2 * sp.eye(2)                # J M^-1 J^T + lam^2 I
+    det = lam_inv[0, 0] * lam_inv[1, 1] - lam_inv[0, 1] * lam_inv[1, 0]
+    return minv_jt, _inverse_2x2(lam_inv, det)
+
+
 def projector_dynamic(jt: sp.Matrix, m: sp.Matrix, lam: sp.Symbol) -> sp.Matrix:
     """N = I - J^T (J M^-1 J^T + lam^2 I)^-1 J M^-1 (Problem 2.5.1).
 
     J M^-1 N = 0 for lam = 0: a torque N tau causes no TCP acceleration.
     """
-    minv_jt = symbolic_solve(m, jt.T, symmetric=True)          # M^-1 J^T, n x 2
-    lam_inv = jt * minv_jt + lam ** 2 * sp.eye(2)                # J M^-1 J^T + lam^2 I
-    det = lam_inv[0, 0] * lam_inv[1, 1] - lam_inv[0, 1] * lam_inv[1, 0]
-    return sp.eye(jt.cols) - jt.T * inverse_2x2(lam_inv, det) * minv_jt.T
+    minv_jt, task_inertia = task_space_inertia(jt, m, lam)
+    return sp.eye(jt.cols) - jt.T * task_inertia * minv_jt.T

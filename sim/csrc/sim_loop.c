@@ -39,7 +39,7 @@ int sim_dof(void) { return N; }
 #define SIM_MODEL_FUNCTIONS(X)                                                                       \
     X(fk_jacobian_sc) X(forward_dynamics_sc) X(gravity_compensation_sc) X(joint_pd_sc)              \
     X(joint_pd_uncompensated_sc) X(cartesian_impedance_sc) X(complete_control_sc)                   \
-    X(complete_control_static_sc) X(complete_control_report_sc) X(operational_space_control_sc)              \
+    X(complete_control_static_sc) X(complete_control_report_sc) X(operational_space_control_sc)     \
     X(observer_init_sc) X(observer_step_sc)
 
 #define SIM_DECLARE_FOLDED(fn) extern __typeof__(GEN(fn)) FOLDED(fn);
