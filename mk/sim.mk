@@ -4,9 +4,20 @@
 #   make report      run every scenario in sim/scenarios, write report/
 #   make sim-bench   C closed-loop RK4 step vs MuJoCo RK4 mj_step, whole-report wall time
 
-SIM_ROBOTS ?= arm3
 SIM_GEN_DIR ?= generated/c
 SIM_BUILD := build/sim
+# Robots beyond the checked-in one, as robot files: each is generated into
+# $(SIM_BUILD)/gen/<name>/ (never into generated/) and gets its own
+# libsim_<name>.so, e.g. `make sim-lib SIM_EXTRA_ROBOTS=robots/planar4.yaml`;
+# a scenario file then names that robot file.
+SIM_EXTRA_ROBOTS ?=
+sim_robot_name = $(shell sed -n 's/^name:[[:space:]]*["'\'']\{0,1\}\([A-Za-z_][A-Za-z0-9_]*\).*/\1/p' $(1) | head -n1)
+SIM_EXTRA_NAMES := $(foreach f,$(SIM_EXTRA_ROBOTS),$(call sim_robot_name,$(f)))
+SIM_ROBOTS ?= $(CODEGEN_ROBOT) $(SIM_EXTRA_NAMES)
+# Where robot $(1)'s generated C is, and what stands for it as a prerequisite.
+sim_gen_dir = $(if $(filter $(1),$(SIM_EXTRA_NAMES)),$(SIM_BUILD)/gen/$(1)/c,$(SIM_GEN_DIR))
+sim_gen_inputs = $(if $(filter $(1),$(SIM_EXTRA_NAMES)),$(SIM_BUILD)/gen/$(1)/.stamp,\
+    $(SIM_GEN_DIR)/$(1).c $(SIM_GEN_DIR)/$(1).h $(SIM_GEN_DIR)/$(1)_batch.c $(SIM_GEN_DIR)/$(1)_batch.h $(SIM_GEN_STAMP))
 SIM_CC ?= gcc
 SIM_SRC := sim/csrc/sim_loop.c
 SIM_HDR := sim/csrc/sim_loop.h sim/csrc/stage_trig.h
@@ -47,32 +58,45 @@ sim-lib: $(SIM_LIBS)
 # regeneration relinks, while the phony target itself would relink every time.
 SIM_GEN_STAMP := $(CODEGEN_STAMP)
 
-$(SIM_BUILD)/%/sim_loop.o: $(SIM_SRC) $(SIM_HDR) $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
-	@mkdir -p $(dir $@)
-	$(SIM_CC) $(SIM_CFLAGS) -Werror -I$(SIM_GEN_DIR) -Isim/csrc -DSIM_ROBOT=$* \
-	    -DSIM_DOF=$(shell echo $* | tr a-z A-Z)_DOF '-DSIM_ROBOT_HEADER="$*.h"' -c $< -o $@
+define SIM_EXTRA_ROBOT_RULE
+$(SIM_BUILD)/gen/$(call sim_robot_name,$(1))/.stamp: $(1) $(CODEGEN_SOURCES) | $(VENV_STAMP)
+	$(PY) -m derive --robot $(1) --out $$(@D)
+	@touch $$@
+endef
+$(foreach f,$(SIM_EXTRA_ROBOTS),$(eval $(call SIM_EXTRA_ROBOT_RULE,$(f))))
 
-$(SIM_BUILD)/%/model.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
-	@mkdir -p $(dir $@)
-	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
+# The report's own 3-link laws (complete_control_report) exist only for a
+# 3-link arm; the loop leaves them out where the header does not declare them.
+SIM_OPEN_PAREN := (
+sim_report_laws = $(if $(shell grep -l '$(1)_complete_control_report_sc$(SIM_OPEN_PAREN)' $(call sim_gen_dir,$(1))/$(1).h 2>/dev/null),1,0)
 
-$(SIM_BUILD)/%/model_batch.o: $(SIM_GEN_DIR)/%_batch.c $(SIM_GEN_DIR)/%_batch.h $(SIM_GEN_DIR)/%.h \
-                               $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
+.SECONDEXPANSION:
+$(SIM_BUILD)/%/sim_loop.o: $(SIM_SRC) $(SIM_HDR) $$(call sim_gen_inputs,$$*) $(SIM_FLAGS_STAMP) | generate
 	@mkdir -p $(dir $@)
-	$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -c $< -o $@
+	$(SIM_CC) $(SIM_CFLAGS) -Werror -I$(call sim_gen_dir,$*) -Isim/csrc -DSIM_ROBOT=$* \
+	    -DSIM_DOF=$(shell echo $* | tr a-z A-Z)_DOF '-DSIM_ROBOT_HEADER="$*.h"' \
+	    -DSIM_REPORT_LAWS=$(call sim_report_laws,$*) -c $< -o $@
+
+$(SIM_BUILD)/%/model.o: $$(call sim_gen_inputs,$$*) $(SIM_FLAGS_STAMP) | generate
+	@mkdir -p $(dir $@)
+	$(SIM_CC) $(SIM_CFLAGS) -I$(call sim_gen_dir,$*) -c $(call sim_gen_dir,$*)/$*.c -o $@
+
+$(SIM_BUILD)/%/model_batch.o: $$(call sim_gen_inputs,$$*) $(SIM_FLAGS_STAMP) | generate
+	@mkdir -p $(dir $@)
+	$(SIM_CC) $(SIM_CFLAGS) -I$(call sim_gen_dir,$*) -c $(call sim_gen_dir,$*)/$*_batch.c -o $@
 
 # The same generated file with the robot file's values folded in
 # (<NAME>_FOLD_PARAMS); sim_loop.c calls it when a run's parameters are those
 # values. Its *_sc functions are renamed <fn>_folded while compiling, and
 # objcopy makes every other global local, so both builds link into one library.
-$(SIM_BUILD)/%/model_folded.o: $(SIM_GEN_DIR)/%.c $(SIM_GEN_DIR)/%.h $(SIM_GEN_STAMP) $(SIM_FLAGS_STAMP) | generate
+$(SIM_BUILD)/%/model_folded.o: $$(call sim_gen_inputs,$$*) $(SIM_FLAGS_STAMP) | generate
 	@mkdir -p $(dir $@)
-	@names=$$(grep -o '\b$*_[a-z0-9_]*_sc(' $(SIM_GEN_DIR)/$*.h | tr -d '(' | sort -u); \
-	test -n "$$names" || { echo "$(SIM_GEN_DIR)/$*.h: no *_sc functions to fold"; exit 1; }; \
-	cmd="$(SIM_CC) $(SIM_CFLAGS) -I$(SIM_GEN_DIR) -D$$(echo $* | tr a-z A-Z)_FOLD_PARAMS"; \
+	@names=$$(grep -o '\b$*_[a-z0-9_]*_sc(' $(call sim_gen_dir,$*)/$*.h | tr -d '(' | sort -u); \
+	test -n "$$names" || { echo "$(call sim_gen_dir,$*)/$*.h: no *_sc functions to fold"; exit 1; }; \
+	cmd="$(SIM_CC) $(SIM_CFLAGS) -I$(call sim_gen_dir,$*) -D$$(echo $* | tr a-z A-Z)_FOLD_PARAMS"; \
 	for f in $$names; do cmd="$$cmd -D$$f=$${f}_folded"; done; \
-	echo "$$cmd -c $< -o $@.tmp  (+ objcopy: only *_sc_folded global)"; \
-	$$cmd -c $< -o $@.tmp && \
+	echo "$$cmd -c $(call sim_gen_dir,$*)/$*.c -o $@.tmp  (+ objcopy: only *_sc_folded global)"; \
+	$$cmd -c $(call sim_gen_dir,$*)/$*.c -o $@.tmp && \
 	objcopy $$(for f in $$names; do printf ' --keep-global-symbol=%s_folded' $$f; done) $@.tmp $@ && rm -f $@.tmp
 
 # Written to a temporary name and renamed: a failed link leaves no library.

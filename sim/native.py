@@ -57,7 +57,8 @@ def load(robot_name: str, build_dir: Path = BUILD_DIR) -> NativeLoop:
     """The loop library of robot_name from build_dir (make sim-lib SIM_BUILD=... builds another)."""
     path = library_path(robot_name, build_dir)
     if not path.exists():
-        raise SimulationError(f"{path}: missing; build it with `make sim-lib` (needs generated/c/{robot_name}.c)")
+        raise SimulationError(f"{path}: missing; build it with `make sim-lib` (a robot other than the checked-in "
+                              f"one: `make sim-lib SIM_EXTRA_ROBOTS=<its robot file>`)")
     ffi = cffi.FFI()
     ffi.cdef(_cdef_text())
     lib = ffi.dlopen(str(path))

@@ -35,12 +35,25 @@ _Static_assert(sizeof(real_t) == sizeof(double), "build the generated code with 
 
 int sim_dof(void) { return N; }
 
+/* The report's 3-link laws (complete_control_report, manipulability_report)
+ * are generated for 3-link arms only; mk/sim.mk sets SIM_REPORT_LAWS from the
+ * header, and without them that controller is refused and the report's
+ * manipulability column is NaN. */
+#ifndef SIM_REPORT_LAWS
+#define SIM_REPORT_LAWS 1
+#endif
+#if SIM_REPORT_LAWS
+#define SIM_REPORT_FUNCTIONS(X) X(complete_control_report_sc)
+#else
+#define SIM_REPORT_FUNCTIONS(X)
+#endif
+
 /* The generated functions the loop calls, from one of the two builds. */
 #define SIM_MODEL_FUNCTIONS(X)                                                                       \
     X(fk_jacobian_sc) X(forward_dynamics_sc) X(gravity_compensation_sc) X(joint_pd_sc)              \
     X(joint_pd_uncompensated_sc) X(cartesian_impedance_sc) X(complete_control_sc)                   \
-    X(complete_control_static_sc) X(complete_control_report_sc) X(operational_space_control_sc)     \
-    X(observer_init_sc) X(observer_step_sc)
+    X(complete_control_static_sc) X(operational_space_control_sc) X(observer_init_sc)               \
+    X(observer_step_sc) SIM_REPORT_FUNCTIONS(X)
 
 #define SIM_DECLARE_FOLDED(fn) extern __typeof__(GEN(fn)) FOLDED(fn);
 SIM_MODEL_FUNCTIONS(SIM_DECLARE_FOLDED)
@@ -262,10 +275,12 @@ static void control(const sim_config *c, const model_build *m, const params_t *p
         m->complete_control_static_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
                                         c->lam, p, tau);
         break;
+#if SIM_REPORT_LAWS
     case SIM_CTRL_COMPLETE_CONTROL_REPORT:
         m->complete_control_report_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
                                         c->lam, p, tau);
         break;
+#endif
     case SIM_CTRL_OPERATIONAL_SPACE:
         m->operational_space_control_sc(s, co, q, dq, c->x_d, c->K, c->D, c->friction, c->D_null, c->lam, p, tau);
         break;
@@ -304,6 +319,12 @@ static int check_config(const sim_config *c, const sim_record *r, char *message,
     if (!(c->dt > 0.0) || c->n_steps < 0 || c->controller < SIM_CTRL_NONE ||
         c->controller > SIM_CTRL_OPERATIONAL_SPACE) {
         if (message && len) snprintf(message, len, "config: dt must be > 0, n_steps >= 0, controller known");
+        return SIM_BAD_CONFIG;
+    }
+    if (!SIM_REPORT_LAWS && c->controller == SIM_CTRL_COMPLETE_CONTROL_REPORT) {
+        if (message && len)
+            snprintf(message, len, "config: complete_control_report is the report's 3-link law; this %d-link "
+                     "robot has none (use complete_control)", N);
         return SIM_BAD_CONFIG;
     }
     return SIM_OK;
@@ -412,7 +433,11 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
         GEN(fk)(q, &p, r->pose + 3 * k);
         GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);
         GEN(manipulability)(q, &p, r->manipulability + 2 * k);
+#if SIM_REPORT_LAWS
         GEN(manipulability_report)(q, &p, r->manipulability + 2 * k + 1);
+#else
+        r->manipulability[2 * k + 1] = NAN;
+#endif
     }
     return SIM_OK;
 }
