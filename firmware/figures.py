@@ -24,7 +24,8 @@ from .linkmap import InputSection, read_link_map
 
 TARGETS = {"text_bytes": 16 * 1024, "stack_bytes": 1024, "step_instructions": 2000}
 # What a controller firmware links: the complete law, the observer, the parameters.
-CONTROLLER_SET = ("complete_control", "observer_init", "observer_step", "params_default")
+# What a controller built like the driver's step links (plus the driver's own joint_trig loop).
+CONTROLLER_SET = ("complete_control_sc", "observer_init", "observer_step_sc", "params_default")
 CLOCK_HZ = 168e6
 LOOP_HZ = 10e3
 
@@ -131,12 +132,13 @@ def instruction_figures(region_labels: list[tuple[int, str]], counts, in_runtime
         if lab != "empty":
             per[lab].append((c - overhead, r))
             by_step[(step, lab)] = (c - overhead, r)
-    # observer_step alone: the full step minus complete_control on the same
-    # inputs (deterministic code, so its count is identical in both regions)
+    # observer_step_sc alone: the full step minus its other two parts, each
+    # measured on the same inputs (deterministic code, identical counts)
     for (step, lab), (c, r) in sorted(by_step.items()):
-        if lab == "control_step" and (step, "complete_control") in by_step:
-            cc, cr = by_step[(step, "complete_control")]
-            per["observer_step (derived)"].append((c - cc, r - cr))
+        parts = [(step, "joint_trig"), (step, "complete_control_sc")]
+        if lab == "control_step" and all(p in by_step for p in parts):
+            per["observer_step_sc (derived)"].append((c - sum(by_step[p][0] for p in parts),
+                                                      r - sum(by_step[p][1] for p in parts)))
     out = {}
     for lab, values in per.items():
         total = np.array([v[0] for v in values])
@@ -165,7 +167,7 @@ def format_figures(figs: dict[str, dict]) -> str:
         [s[v]["generated_all"].get("text", 0) for v in variants])
     row(f"  linked in this firmware ({s[variants[0]]['firmware_set_functions']} functions)",
         [s[v]["firmware_set_text"] for v in variants])
-    row("  controller set: complete_control + observer", [s[v]["controller_set_text"] for v in variants],
+    row("  controller set: complete_control_sc + observer", [s[v]["controller_set_text"] for v in variants],
         f"target <= {t['text_bytes']}")
     row("  runtime library it pulls in (libm, libc)", [s[v]["runtime_library"].get("text", 0) for v in variants])
     row("  generated code data + bss", [s[v]["generated_all"].get("data", 0) + s[v]["generated_all"].get("bss", 0)
@@ -195,8 +197,8 @@ def format_figures(figs: dict[str, dict]) -> str:
         cells = []
         for v in variants:
             i = ins[v][lab]
-            fns = {"control_step": ("complete_control", "observer_step"),
-                   "observer_step (derived)": ("observer_step",)}.get(lab, (lab,))
+            fns = {"control_step": ("complete_control_sc", "observer_step_sc"),
+                   "observer_step_sc (derived)": ("observer_step_sc",)}.get(lab, (lab,))
             frames = [st[v]["static_frames"][f] for f in fns if f in st[v]["static_frames"]]
             frame = max(frames) if frames else ""
             texts = [s[v]["per_function_text"][f] for f in fns if f in s[v]["per_function_text"]]

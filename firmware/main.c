@@ -12,9 +12,12 @@
  *   fw-end
  * Each call runs between fw_region_begin() and fw_region_end(), so the
  * plugin's n-th count belongs to the n-th "r" line. The region "control_step"
- * is one full controller step as a control loop would run it:
- * complete_control, whose torque then feeds observer_step.
+ * is one full controller step as a control loop would run it: the joint
+ * sines and cosines once, then the *_sc entry points that share them,
+ * complete_control_sc, whose torque feeds observer_step_sc. Its parts are
+ * also measured alone ("joint_trig", "complete_control_sc") on the same inputs.
  */
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,7 +42,7 @@ enum fw_label {
     L_NULLSPACE_PROJECTOR_STATIC, L_GRAVITY_COMPENSATION, L_CARTESIAN_IMPEDANCE,
     L_NULLSPACE_DAMPING, L_NULLSPACE_DAMPING_STATIC, L_SINGULARITY_AVOIDANCE,
     L_SINGULARITY_AVOIDANCE_REPORT, L_COMPLETE_CONTROL, L_COMPLETE_CONTROL_STATIC,
-    L_OBSERVER_INIT, L_CONTROL_STEP, L_EMPTY,
+    L_JOINT_TRIG, L_COMPLETE_CONTROL_SC, L_OBSERVER_INIT, L_CONTROL_STEP, L_EMPTY,
     /* output lines only, not regions: */
     L_OBSERVER_SIGMA, L_OBSERVER_TAU_HAT, L_OBSERVER_INIT_SIGMA, L_OBSERVER_INIT_TAU_HAT,
     L_COUNT
@@ -52,7 +55,7 @@ static const char *const fw_label_names[L_COUNT] = {
     "nullspace_projector_static", "gravity_compensation", "cartesian_impedance",
     "nullspace_damping", "nullspace_damping_static", "singularity_avoidance",
     "singularity_avoidance_report", "complete_control", "complete_control_static",
-    "observer_init", "control_step", "empty",
+    "joint_trig", "complete_control_sc", "observer_init", "control_step", "empty",
     "observer_sigma", "observer_tau_hat", "observer_init_sigma", "observer_init_tau_hat",
 };
 
@@ -87,6 +90,16 @@ static void load_step(const struct fw_step *rec, struct fw_inputs *in)
     in->lam = (fw_real)rec->lam;
     widen(in->K_I, rec->K_I, N * N);
     in->dt = (fw_real)rec->dt;
+}
+
+/* sin(q_i), cos(q_i) for the *_sc entry points: the only libm calls of a step. */
+static void joint_trig(const fw_real *q, fw_real *sin_q, fw_real *cos_q)
+{
+    unsigned i;
+    for (i = 0; i < N; ++i) {
+        sin_q[i] = FW_SIN(q[i]);
+        cos_q[i] = FW_COS(q[i]);
+    }
 }
 
 static void check_output(int written)
@@ -147,6 +160,7 @@ int main(void)
     struct fw_inputs in;
     fw_real out[3 * N];      /* the largest output: the 3 x n Jacobian */
     fw_real tau[N];
+    fw_real sin_q[N], cos_q[N];  /* the joint trig the *_sc entry points share */
     unsigned k, label;
 
     FW(params_default)(&params_storage);
@@ -205,11 +219,19 @@ int main(void)
             print_values(k, L_OBSERVER_INIT_TAU_HAT, observer.tau_hat, N);
         }
 
-        /* One full controller step; the observer sees the torque just commanded. */
+        /* The step's parts alone (no outputs: the step prints them), for the figures. */
+        MEASURED(k, L_JOINT_TRIG, joint_trig(in.q, sin_q, cos_q));
+        MEASURED(k, L_COMPLETE_CONTROL_SC,
+                 FW(complete_control_sc)(sin_q, cos_q, in.q, in.dq, in.x_d, in.K, in.D, in.D_null, in.k_s,
+                                         in.m_threshold, in.eps, in.lam, params, out));
+
+        /* One full controller step: the joint trig once, shared by the law and
+         * the observer, which sees the torque just commanded. */
         MEASURED(k, L_CONTROL_STEP,
-                 FW(complete_control)(in.q, in.dq, in.x_d, in.K, in.D, in.D_null, in.k_s,
-                                      in.m_threshold, in.eps, in.lam, params, tau);
-                 FW(observer_step)(in.q, in.dq, tau, in.K_I, in.dt, params, &observer));
+                 joint_trig(in.q, sin_q, cos_q);
+                 FW(complete_control_sc)(sin_q, cos_q, in.q, in.dq, in.x_d, in.K, in.D, in.D_null, in.k_s,
+                                         in.m_threshold, in.eps, in.lam, params, tau);
+                 FW(observer_step_sc)(sin_q, cos_q, in.q, in.dq, tau, in.K_I, in.dt, params, &observer));
         print_values(k, L_CONTROL_STEP, tau, N);
         print_values(k, L_OBSERVER_SIGMA, observer.sigma, N);
         print_values(k, L_OBSERVER_TAU_HAT, observer.tau_hat, N);

@@ -201,9 +201,13 @@ def test_measured_stack_is_at_least_each_functions_static_frame():
     figures = variant_run("params").figures
     frames = stack_usage_file(BUILD / "params" / "arm3.su", "arm3")
     measured = figures["stack"]["measured"]
+    # Painting sees only the words a call writes: a frame's lowest word may be
+    # alignment padding nothing touches (arm3_complete_control_sc reserves 192 B
+    # and never accesses [sp, #0]), so the painted depth may be one word less.
     for fn, depth in measured.items():
         if fn in frames:
-            assert depth >= frames[fn][0], f"{fn}: painted depth {depth} B below its -fstack-usage frame {frames[fn][0]} B"
+            assert depth >= frames[fn][0] - 4, (f"{fn}: painted depth {depth} B more than a word below its "
+                                                f"-fstack-usage frame {frames[fn][0]} B")
     assert 0 < max(measured.values()) < 4096, f"stack measurement out of range: {measured}"
 
 
@@ -226,8 +230,12 @@ def test_instruction_counts_are_per_step_and_include_the_library_share():
     assert figures["instructions"]["marker_overhead"] == 2, "markers should cost bx lr + bl (see plugin/selftest.c)"
     for label, stats in per.items():
         assert 0 <= stats["runtime_median"] <= stats["median"], f"{label}: {stats}"
-    # a full step is the complete law plus the observer: more than the law alone
-    assert per["control_step"]["min"] > per["complete_control"]["min"]
+    # a full step is the joint trig, the complete law and the observer: more than its first two parts
+    assert per["control_step"]["min"] > per["joint_trig"]["min"] + per["complete_control_sc"]["min"]
+    # ... and its only libm calls are the shared joint trig: the _sc entry points call none
+    assert per["complete_control_sc"]["runtime_median"] == 0, per["complete_control_sc"]
+    assert per["control_step"]["runtime_median"] == per["joint_trig"]["runtime_median"], \
+        (per["control_step"]["runtime_median"], per["joint_trig"]["runtime_median"])
 
 
 # ------------------------------------- the bound against an independent float run
