@@ -14,6 +14,7 @@ Laws (tau_0 = -N D_null dq, N the dynamically consistent projector):
   inertia     J^T Lambda F + g + tau_0                             (task inertia compensated)
   decoupled   J^T Lambda (F - dJ dq + J M^-1 (C dq + B dq)) + g + tau_0
               (operational space: x'' = F exactly in continuous time)
+  no-friction the same without B dq (the law does not know the plant's friction)
 
     .venv/bin/python benchmarks/sim/task16_coupling.py [--dt 1e-3 5e-4 2.5e-4]
 
@@ -70,7 +71,8 @@ def torque(law: str, q, dq, d_null, t) -> np.ndarray:
     task_inertia = np.linalg.inv(jt @ m_inv @ jt.T)
     if law == "inertia":
         return jt.T @ task_inertia @ force + g + tau_0
-    bias = -ARM.jacobian_dot(q, dq)[:2] @ dq + jt @ m_inv @ (ARM.coriolis_torque(q, dq) + FRICTION @ dq)
+    friction = FRICTION @ dq if law == "decoupled" else 0.0
+    bias = -ARM.jacobian_dot(q, dq)[:2] @ dq + jt @ m_inv @ (ARM.coriolis_torque(q, dq) + friction)
     return jt.T @ task_inertia @ (force + bias) + g + tau_0
 
 
@@ -105,7 +107,7 @@ def settle_time(states, speed=0.01) -> float:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--laws", nargs="+", default=["report", "report-slow", "inertia", "decoupled"])
+    ap.add_argument("--laws", nargs="+", default=["report", "report-slow", "inertia", "decoupled", "no-friction"])
     ap.add_argument("--dt", nargs="+", type=float, default=[1e-3])
     ap.add_argument("--decoupled-dt", nargs="+", type=float, default=[1e-3, 5e-4, 2.5e-4],
                     help="steps for the decoupled law (its residual is the torque hold's O(dt))")
