@@ -23,6 +23,7 @@ struct fw_step {
     float m_threshold;          /* manipulability threshold (m^2) */
     float eps;                  /* regulariser of the avoidance and the gradient */
     float lam;                  /* damping of the Gram-matrix inverses (m) */
+    float b[FW_RN];             /* joint friction operational_space_control compensates (N m s/rad) */
     float K_I[FW_RN * FW_RN];   /* observer gain (1/s) */
     float dt;                   /* observer step (s) */
 };

@@ -42,7 +42,7 @@ enum fw_label {
     L_NULLSPACE_PROJECTOR_STATIC, L_GRAVITY_COMPENSATION, L_CARTESIAN_IMPEDANCE,
     L_NULLSPACE_DAMPING, L_NULLSPACE_DAMPING_STATIC, L_SINGULARITY_AVOIDANCE,
     L_SINGULARITY_AVOIDANCE_REPORT, L_COMPLETE_CONTROL, L_COMPLETE_CONTROL_STATIC,
-    L_JOINT_TRIG, L_COMPLETE_CONTROL_SC, L_OBSERVER_INIT, L_CONTROL_STEP, L_EMPTY,
+    L_OPERATIONAL_SPACE_CONTROL, L_JOINT_TRIG, L_COMPLETE_CONTROL_SC, L_OBSERVER_INIT, L_CONTROL_STEP, L_EMPTY,
     /* output lines only, not regions: */
     L_OBSERVER_SIGMA, L_OBSERVER_TAU_HAT, L_OBSERVER_INIT_SIGMA, L_OBSERVER_INIT_TAU_HAT,
     L_COUNT
@@ -55,7 +55,7 @@ static const char *const fw_label_names[L_COUNT] = {
     "nullspace_projector_static", "gravity_compensation", "cartesian_impedance",
     "nullspace_damping", "nullspace_damping_static", "singularity_avoidance",
     "singularity_avoidance_report", "complete_control", "complete_control_static",
-    "joint_trig", "complete_control_sc", "observer_init", "control_step", "empty",
+    "operational_space_control", "joint_trig", "complete_control_sc", "observer_init", "control_step", "empty",
     "observer_sigma", "observer_tau_hat", "observer_init_sigma", "observer_init_tau_hat",
 };
 
@@ -64,7 +64,7 @@ static uint32_t fw_stack_max[L_COUNT];
 /* One step's inputs in the working precision (exact: float -> fw_real). */
 struct fw_inputs {
     fw_real q[N], dq[N], tau[N], x_d[2], K[4], D[4], D_null[N * N];
-    fw_real k_s, m_threshold, eps, lam, K_I[N * N], dt;
+    fw_real k_s, m_threshold, eps, lam, b[N], K_I[N * N], dt;
 };
 
 static void widen(fw_real *dst, const float *src, unsigned count)
@@ -88,6 +88,7 @@ static void load_step(const struct fw_step *rec, struct fw_inputs *in)
     in->m_threshold = (fw_real)rec->m_threshold;
     in->eps = (fw_real)rec->eps;
     in->lam = (fw_real)rec->lam;
+    widen(in->b, rec->b, N);
     widen(in->K_I, rec->K_I, N * N);
     in->dt = (fw_real)rec->dt;
 }
@@ -212,6 +213,9 @@ int main(void)
         MEASURED_OUTPUT(k, L_COMPLETE_CONTROL_STATIC, out, N,
                         FW(complete_control_static)(in.q, in.dq, in.x_d, in.K, in.D, in.D_null, in.k_s,
                                                     in.m_threshold, in.eps, in.lam, params, out));
+        MEASURED_OUTPUT(k, L_OPERATIONAL_SPACE_CONTROL, out, N,
+                        FW(operational_space_control)(in.q, in.dq, in.x_d, in.K, in.D, in.b, in.D_null, in.lam,
+                                                      params, out));
 
         if (k == 0u) {
             MEASURED(k, L_OBSERVER_INIT, FW(observer_init)(in.q, in.dq, params, &observer));

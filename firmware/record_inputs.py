@@ -33,7 +33,7 @@ DEFAULT_MAX_STEPS = 300
 # Fields of struct fw_step (firmware/fw_recording.h) in declaration order: name -> size (n = links).
 FIELDS: tuple[tuple[str, str], ...] = (
     ("q", "n"), ("dq", "n"), ("tau", "n"), ("x_d", "2"), ("K", "4"), ("D", "4"), ("D_null", "nn"),
-    ("k_s", "1"), ("m_threshold", "1"), ("eps", "1"), ("lam", "1"), ("K_I", "nn"), ("dt", "1"),
+    ("k_s", "1"), ("m_threshold", "1"), ("eps", "1"), ("lam", "1"), ("b", "n"), ("K_I", "nn"), ("dt", "1"),
 )
 CARTESIAN = ("complete_control", "complete_control_static", "cartesian_impedance")
 
@@ -134,7 +134,8 @@ def scenario_gains(scenario_path: Path) -> tuple[int, dict[str, np.ndarray]]:
     d_null = c.D_null if c.D_null is not None else np.zeros((n, n))
     gains = {"x_d": np.asarray(x_d, float), "K": np.asarray(c.K, float), "D": np.asarray(c.D, float),
              "D_null": np.asarray(d_null, float), "k_s": np.array(c.k_s), "m_threshold": np.array(c.m_threshold),
-             "eps": np.array(c.eps), "lam": np.array(c.lam), "K_I": np.asarray(sc.observer_gain, float)}
+             "eps": np.array(c.eps), "lam": np.array(c.lam), "K_I": np.asarray(sc.observer_gain, float),
+             "b": np.asarray(sc.joint_damping, float)}   # operational_space_control: the plant's friction
     return n, gains
 
 

@@ -264,7 +264,7 @@ STATELESS_LABELS = (
     "forward_dynamics", "manipulability", "manipulability_report", "manipulability_gradient",
     "pseudo_inverse", "nullspace_projector", "nullspace_projector_static", "gravity_compensation",
     "cartesian_impedance", "nullspace_damping", "nullspace_damping_static", "singularity_avoidance",
-    "singularity_avoidance_report", "complete_control", "complete_control_static",
+    "singularity_avoidance_report", "complete_control", "complete_control_static", "operational_space_control",
 )
 # control_step: the torque complete_control commands inside the full controller step;
 # observer_*: the observer state printed after observer_init (step 0) and after each observer_step.

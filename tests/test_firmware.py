@@ -128,7 +128,7 @@ def test_recorder_rejects_a_nonfinite_sample_naming_file_row_and_column(tmp_path
 def test_recorder_writes_all_files_or_none(tmp_path, monkeypatch):
     traj = {"t": np.array([0.0, 0.01, 0.02]), "q": np.zeros((3, 3)), "dq": np.zeros((3, 3)), "tau": np.zeros((3, 3))}
     gains = {"x_d": [0.0, 0.5], "K": np.eye(2), "D": np.eye(2), "D_null": np.eye(3), "k_s": 0.0,
-             "m_threshold": 0.0, "eps": 1e-6, "lam": 0.01, "K_I": np.eye(3)}
+             "m_threshold": 0.0, "eps": 1e-6, "lam": 0.01, "b": np.ones(3), "K_I": np.eye(3)}
     rec = build_recording(traj, 3, gains, 10, "test")
     out = tmp_path / "rec"
     out.mkdir()
@@ -251,7 +251,8 @@ def _host_float_library(tmp_path: Path) -> ctypes.CDLL:
 
 BOUND_CHECK_FUNCTIONS = ("mass_matrix", "coriolis_matrix", "gravity_torque", "forward_dynamics",
                          "manipulability_gradient", "pseudo_inverse", "nullspace_projector",
-                         "singularity_avoidance", "complete_control", "complete_control_static")
+                         "singularity_avoidance", "complete_control", "complete_control_static",
+                         "operational_space_control")
 
 
 def test_host_float_build_stays_within_the_rounding_bound_on_random_states(tmp_path):
@@ -272,6 +273,7 @@ def test_host_float_build_stays_within_the_rounding_bound_on_random_states(tmp_p
         "D_null": np.tile(np.eye(3).ravel() * 5.0, (count, 1)),
         "k_s": np.full((count, 1), 0.01), "m_threshold": np.full((count, 1), 0.0732),
         "eps": np.full((count, 1), 1e-6), "lam": rng.uniform(1e-3, 0.1, (count, 1)),
+        "b": rng.uniform(0.0, 2.0, (count, 3)),
     }
     inputs = {k: v.astype(np.float32) for k, v in inputs.items()}
     params = (ctypes.c_float * 13)()
