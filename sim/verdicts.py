@@ -354,15 +354,14 @@ TASK16_PAIRS = (
 
 def task16_tcp_gaps(runs) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """(label, t, TCP distance between the runs with and without damping) per pair present."""
-    names = {r.scenario.name for r in runs if r.scenario.task == 16}
+    task16 = [r for r in runs if r.scenario.task == 16]
     out = []
     for label, with_, without in TASK16_PAIRS:
         try:
-            a, b = _by_suffix(runs, "task16" + with_), _by_suffix(runs, "task16" + without)
+            a, b = _by_suffix(task16, with_), _by_suffix(task16, without)
         except KeyError:
             continue
-        if {a.scenario.name, b.scenario.name} <= names:
-            out.append((label, a.trajectory.t, analysis.tcp_gap(a.trajectory, b.trajectory)))
+        out.append((label, a.trajectory.t, analysis.tcp_gap(a.trajectory, b.trajectory)))
     return out
 
 

@@ -8,6 +8,7 @@ configuration once however many tests look at it.
 from __future__ import annotations
 
 import copy
+import importlib.util
 import json
 from functools import lru_cache
 from pathlib import Path
@@ -23,6 +24,15 @@ from sim.scenario import parse_scenario
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "sim" / "scenarios"
 ARM3 = ROOT / "robots" / "planar3.yaml"
+
+
+@lru_cache(maxsize=None)
+def numpy_module():
+    """The generated numpy module generated/python/arm3.py: a code path separate from the C the loop runs."""
+    spec = importlib.util.spec_from_file_location("generated_arm3_numpy", ROOT / "generated" / "python" / "arm3.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @lru_cache(maxsize=None)

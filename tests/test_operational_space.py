@@ -9,25 +9,17 @@ from the stretched/folded singularities (|sin q2| > 0.2), random full gains.
 """
 from __future__ import annotations
 
-import importlib.util
 import warnings
 
 import numpy as np
 
-from sim_helpers import ROOT
+from sim_helpers import numpy_module
 
 SEED = 20261214
 STATES = 300
 
 
-def _arm():
-    spec = importlib.util.spec_from_file_location("generated_arm3_numpy_osc", ROOT / "generated" / "python" / "arm3.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-ARM = _arm()
+ARM = numpy_module()
 
 
 def _states():

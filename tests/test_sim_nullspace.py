@@ -5,36 +5,32 @@ M and J for the interference checks come from the generated numpy module
 """
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
+import pytest
 
 from sim import analysis
 from sim.model import generated_model
 from sim.verdicts import AVOIDANCE_M_BOUND, REPORT_AVOIDANCE_M_FRACTION, SELF_MOTION_SPEED
-from sim_helpers import ROOT, run
+from sim_helpers import numpy_module, run
 
 WITHOUT, DYNAMIC, STATIC = ("task16_without_nullspace_damping", "task16_with_nullspace_damping",
                             "task16_with_static_nullspace_damping")
 
 
-def _numpy_model():
-    spec = importlib.util.spec_from_file_location("generated_arm3_numpy", ROOT / "generated" / "python" / "arm3.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def _tcp_acceleration_of_nullspace_torque(name: str) -> tuple[np.ndarray, object]:
     tr = run(name).trajectory
-    mod = _numpy_model()
+    mod = numpy_module()
     jt = mod.jacobian(tr.q)[:, :2, :]
     ddq = np.linalg.solve(mod.mass_matrix(tr.q), tr.tau_nullspace[:, :, None])
     return np.abs(jt @ ddq)[:, :, 0].max(axis=1), tr
 
 
-def test_dynamically_consistent_nullspace_torque_adds_no_tcp_acceleration_at_any_step():
-    acc, tr = _tcp_acceleration_of_nullspace_torque(DYNAMIC)
+OSC_DAMPED, OSC_UNDAMPED = "task16_operational_space_damped", "task16_operational_space_undamped"
+
+
+@pytest.mark.parametrize("name", [DYNAMIC, OSC_DAMPED], ids=["report_law", "operational_space_law"])
+def test_dynamically_consistent_nullspace_torque_adds_no_tcp_acceleration_at_any_step(name):
+    acc, tr = _tcp_acceleration_of_nullspace_torque(name)
     assert np.abs(tr.tau_nullspace).max() > 1.0, "the nullspace torque is not exercised (max |N tau_0| < 1 N m)"
     k = acc.argmax()
     assert acc.max() < 1e-10, f"|J M^-1 N tau_0| = {acc[k]:.3g} m/s^2 at t = {tr.t[k]:.3f} s (step {k})"
@@ -106,22 +102,12 @@ def test_erratum_13_task16_joints_settle_away_from_q_d_with_the_tcp_at_x_d():
     assert err.max() > 10.0, f"joints end within {err.max():.2f} deg of q_d; the report's claim would hold"
 
 
-OSC_DAMPED, OSC_UNDAMPED = "task16_operational_space_damped", "task16_operational_space_undamped"
-
-
 def _osc_tcp_gap(dt: float) -> float:
     """Largest TCP distance between the operational-space runs with and without
     D_null, compared at the millisecond grid both dt share."""
     every = int(round(1e-3 / dt))
     a, b = run(OSC_DAMPED, dt=dt).trajectory, run(OSC_UNDAMPED, dt=dt).trajectory
     return float(np.linalg.norm(a.pose[::every, :2] - b.pose[::every, :2], axis=1).max())
-
-
-def test_operational_space_nullspace_torque_adds_no_tcp_acceleration_in_the_loop():
-    acc, tr = _tcp_acceleration_of_nullspace_torque(OSC_DAMPED)
-    assert np.abs(tr.tau_nullspace).max() > 1.0, "the nullspace torque is not exercised (max |N tau_0| < 1 N m)"
-    k = acc.argmax()
-    assert acc.max() < 1e-10, f"|J M^-1 N tau_0| = {acc[k]:.3g} m/s^2 at t = {tr.t[k]:.3f} s (step {k})"
 
 
 def test_operational_space_law_leaves_only_the_torque_holds_first_order_tcp_difference():
@@ -205,7 +191,7 @@ def test_complete_control_report_in_the_loop_equals_the_generated_numpy_law():
     tr, g = r.trajectory, r.gains
     active = tr.manipulability_report < g.m_threshold
     assert active.sum() > 10, f"avoidance active on only {active.sum()} rows"
-    want = _numpy_model().complete_control_report(tr.q_meas, tr.dq_meas, g.x_d, g.K, g.D, g.D_null,
+    want = numpy_module().complete_control_report(tr.q_meas, tr.dq_meas, g.x_d, g.K, g.D, g.D_null,
                                                    g.k_s, g.m_threshold, g.eps, g.lam)
     diff = np.abs(tr.tau - want)
     k, i = np.unravel_index(diff.argmax(), diff.shape)

@@ -7,8 +7,6 @@ generated/python/<robot>.py for the sampled-data reference's control law.
 """
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 import sympy as sp
@@ -18,8 +16,8 @@ from sim import native
 from sim.model import generated_model
 from sim.native import SimulationError
 from sim.run import loop_config
-from sim_helpers import (ARM3, ROOT, SCENARIOS, energy_functions, free_motion, reference_free_motion, reference_zoh,
-                         run, run_inline, worst)
+from sim_helpers import (ARM3, SCENARIOS, energy_functions, free_motion, numpy_module, reference_free_motion,
+                         reference_zoh, run, run_inline, worst)
 
 
 def _wrap(a):
@@ -115,20 +113,12 @@ def test_fixed_step_rk4_free_fall_within_1e_8_rad_of_dop853_over_5_s():
     assert np.abs(tr.q[::50] - ref).max() < 1e-8, worst("q", tr.q[::50], ref, t_eval)
 
 
-def _numpy_module():
-    path = ROOT / "generated" / "python" / "arm3.py"
-    spec = importlib.util.spec_from_file_location("generated_arm3_numpy", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_sampled_data_pd_within_5e_8_rad_of_a_zoh_reference():
     """Task 7 (zeta = 1), first 0.5 s: tau held per step in both; the reference's
     law and dynamics are the generated numpy module, integrated by DOP853."""
     r = run("task07_sqrt_damping_zeta_1_0", duration=0.5)
     sc, g, tr = r.scenario, r.gains, r.trajectory
-    mod = _numpy_module()
+    mod = numpy_module()
 
     class NumpyModel:
         forward_dynamics = staticmethod(mod.forward_dynamics)
