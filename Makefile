@@ -39,5 +39,13 @@ all: deps venv $(ALL_TARGETS)
 test: deps venv $(TEST_PREREQS)
 	$(PY) -m pytest -q $(PYTEST_ARGS)
 
+# Removes a build folder only when it lies inside build/ (SIM_BUILD=, FW_BUILD=
+# may point elsewhere, at folders the tool does not own).
+remove_build_dir = @case "$(abspath $(1))/" in "$(abspath build)/"*) rm -rf "$(1)";; \
+    *) echo "refusing to remove $(1): only folders inside build/ are the tool's own"; exit 2;; esac
+
+# build/ is the tool's private folder; report/ may hold the user's files too:
+# only the files its manifest lists go (armgen/output.py, standard library only).
 clean:
-	rm -rf build report
+	rm -rf build
+	python3 -m armgen.output remove report --owner sim-report

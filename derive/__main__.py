@@ -1,14 +1,20 @@
-"""python -m derive [--robot FILE] [--out DIR]: validate a robot file, derive
-its model and generate C, numpy and CasADi code into DIR (atomically: a failed
-run leaves DIR untouched). Defaults regenerate the report's arm into generated/.
-With --robot and no --out it only validates and derives (printing the stage
-times), so trying another robot file never overwrites the checked-in code."""
+"""python -m derive [--robot FILE] [--out DIR] [--force]: validate a robot file,
+derive its model and generate C, numpy and CasADi code into DIR, in one
+transaction that replaces or removes only the files of this robot's manifest
+(DIR/.armgen/derive-<name>.json; see armgen/output.py): a failed run leaves DIR
+as it was. DIR is checked before the derivation starts. Defaults regenerate the
+report's arm into generated/. With --robot and no --out it only validates and
+derives (printing the stage times), so trying another robot file never
+overwrites the checked-in code."""
 from __future__ import annotations
 
 import argparse
 import sys
 import time
 
+from armgen.output import OutputError
+
+from .cost import admit
 from .model import derive_model
 from .robot import RobotFileError, load_robot
 
@@ -22,6 +28,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None,
                     help=f"output folder (default: {DEFAULT_OUT} for the default robot; "
                          "with --robot alone nothing is written)")
+    ap.add_argument("--force", action="store_true",
+                    help="write into a folder holding other files, or a protected one (the repository, the "
+                         "current or home directory); files no manifest of this robot lists are still never "
+                         "replaced or removed")
+    ap.add_argument("--allow-slow", action="store_true",
+                    help="run even when the estimated time is over 10 minutes (docs/derivation_cost.md)")
     args = ap.parse_args(argv)
     if args.robot is None:
         args.robot = DEFAULT_ROBOT
@@ -31,6 +43,16 @@ def main(argv=None) -> int:
     except RobotFileError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if not admit(robot, generate=args.out is not None, allow_slow=args.allow_slow):
+        return 2
+    folder = None
+    if args.out is not None:
+        from .codegen.generate import output_folder
+        try:
+            folder = output_folder(robot, args.out, args.force)   # before the derivation: it takes seconds
+        except OutputError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     print(f"robot {robot.name}: {robot.dof} links from {robot.source}")
     log = lambda name, dt: print(f"  {name:<16s}{dt * 1e3:9.1f} ms", flush=True)  # noqa: E731
     t0 = time.perf_counter()
@@ -39,8 +61,12 @@ def main(argv=None) -> int:
         print(f"  {'total':<16s}{(time.perf_counter() - t0) * 1e3:9.1f} ms")
         print("derived only; pass --out DIR to generate code")
         return 0
-    from .codegen.generate import generate     # after validation: a bad file fails fast
-    generate(robot, args.out, log=log)
+    from .codegen.generate import generate
+    try:
+        generate(robot, folder, log=log)
+    except OutputError as exc:                 # e.g. a file of another robot where ours would go
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(f"  {'total':<16s}{(time.perf_counter() - t0) * 1e3:9.1f} ms")
     print(f"wrote {args.out}")
     return 0

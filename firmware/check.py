@@ -10,22 +10,25 @@ The whole `make firmware` check, on what `make firmware-build` produced:
    qemu-system-arm with a timeout, and every output of every step lies within
    its float rounding-error bound of the host's double result;
 4. the figures: size, stack, instructions per step.
-Prints a summary and the figures, writes DIR/figures.json; exit status 1 if
-any check fails, 2 if something could not be run at all.
+Prints a summary and the figures, writes DIR/figures.json (through
+armgen.output: DIR, a build folder, is checked before the first run, and the
+check replaces only the figures.json its manifest DIR/.armgen/firmware-check.json
+names); exit status 1 if any check fails, 2 if something could not be run at all.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from armgen.output import OutputError as FolderError
+from armgen.output import OutputFolder
 
 from . import figures as fig
 from .compare import Comparison, compare_runs
@@ -127,17 +130,16 @@ def _summary(variant: str, c: Comparison, seconds: float) -> list[str]:
     return lines
 
 
-def write_json_atomic(path: Path, data) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+def write_json_atomic(folder: OutputFolder, name: str, data) -> None:
+    """folder/name as JSON, in one transaction of the folder's owner."""
+    with folder.transaction() as tx:
+        with open(tx.path(name), "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=1, default=float)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+
+
+def open_build(build: Path) -> OutputFolder:
+    """The build folder, opened for figures.json: it holds the make rules' files by design (shared)."""
+    return OutputFolder(build, "firmware-check", tool="python -m firmware.check", shared=True, option="--build")
 
 
 def main(argv=None) -> int:
@@ -147,6 +149,11 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, help="seconds per QEMU run")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    try:
+        folder = open_build(args.build)      # before the QEMU runs: a folder we cannot write fails now
+    except FolderError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     try:
         problems = plugin_selftest(args.build, args.timeout)
         recording = load_recording(args.build / "recording" / "recording.npz")
@@ -172,11 +179,16 @@ def main(argv=None) -> int:
         ok &= r.comparison.ok
     figs = {v: r.figures for v, r in results.items()}
     print(fig.format_figures(figs))
-    write_json_atomic(args.build / "figures.json", {
-        "ok": ok, "recording": recording.source, "figures": figs,
-        "comparison": {v: {lab: {"entries": x.entries, "max_abs_error": x.max_abs_error, "max_ratio": x.max_ratio}
-                           for lab, x in r.comparison.labels.items()} for v, r in results.items()},
-    })
+    try:
+        write_json_atomic(folder, "figures.json", {
+            "ok": ok, "recording": recording.source, "figures": figs,
+            "comparison": {v: {lab: {"entries": x.entries, "max_abs_error": x.max_abs_error,
+                                     "max_ratio": x.max_ratio}
+                               for lab, x in r.comparison.labels.items()} for v, r in results.items()},
+        })
+    except FolderError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(f"\nfirmware check {'passed' if ok else 'FAILED'} in {time.perf_counter() - t0:.1f} s; "
           f"figures in {args.build / 'figures.json'}")
     return 0 if ok else 1

@@ -1,16 +1,18 @@
 """Recorded input sequence for the firmware, from a host simulation.
 
-python -m firmware.record_inputs --scenario S.yaml --trajectory trajectory.csv --out DIR
+python -m firmware.record_inputs --scenario S.yaml --trajectory trajectory.csv --out DIR [--force]
 
 Takes the states the controller saw (q_meas, dq_meas: state plus noise), the
 applied torque and the time of each row of a simulated run, and the targets
-and gains of its scenario, and keeps at most --max-steps evenly spaced rows.
+and gains of its scenario, and keeps at most --max-steps rows spanning the
+run: every stride-th row from the first, and the last.
 Every value is rounded once to the nearest float here, so the target (float)
 and the host reference (double) start from identical inputs and their
 difference is the arithmetic alone. The observer step dt of a row is the
 time to the next kept row (the last row repeats the previous interval).
 
-Writes, atomically (all files to temporaries first, then renamed):
+Writes, in one transaction (armgen/output.py: all three files or none; only
+files of its manifest DIR/.armgen/firmware-recording.json are ever replaced):
     DIR/recording.c         const struct fw_step fw_recording[] (C99 hex floats)
     DIR/fw_recording_dof.h  the link count the data was written for
     DIR/recording.npz       the same float32 arrays, for the host-side checks
@@ -21,13 +23,13 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from armgen.output import OutputError, OutputFolder
 
 DEFAULT_MAX_STEPS = 300
 # Fields of struct fw_step (firmware/fw_recording.h) in declaration order: name -> size (n = links).
@@ -156,8 +158,12 @@ def build_recording(trajectory: dict[str, np.ndarray], n: int, gains: dict[str, 
     rows = trajectory["t"].size
     if max_steps < 2:
         raise ValueError(f"max_steps must be >= 2, got {max_steps}")
-    stride = max(1, math.ceil(rows / max_steps))
+    # Every stride-th row and the last, so the recording spans the run: at most
+    # ceil((rows - 1) / stride) + 1 <= max_steps rows.
+    stride = max(1, math.ceil((rows - 1) / (max_steps - 1)))
     keep = np.arange(0, rows, stride)
+    if keep[-1] != rows - 1:
+        keep = np.append(keep, rows - 1)
     t = trajectory["t"][keep]
     dt = np.diff(t)
     dt = np.append(dt, dt[-1])
@@ -221,30 +227,18 @@ def render_dof_header(rec: Recording) -> str:
             f"#define FW_RECORDING_DOF {rec.dof}\n#endif\n")
 
 
-def write_recording(rec: Recording, out_dir: Path) -> None:
-    """All three files to temporaries in out_dir, then renamed into place."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    texts = {"recording.c": render_c(rec), "fw_recording_dof.h": render_dof_header(rec)}
-    temps: list[tuple[str, Path]] = []
-    try:
-        for name, text in texts.items():
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=out_dir)
-            temps.append((tmp, out_dir / name))
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text)
-        fd, tmp = tempfile.mkstemp(prefix=".recording.", suffix=".npz", dir=out_dir)
-        temps.append((tmp, out_dir / "recording.npz"))
-        with os.fdopen(fd, "wb") as fh:
+def output_folder(out_dir, force: bool = False) -> OutputFolder:
+    return OutputFolder(out_dir, "firmware-recording", tool="python -m firmware.record_inputs", force=force)
+
+
+def write_recording(rec: Recording, out_dir: Path | OutputFolder) -> None:
+    """All three files in one transaction: a failure leaves the folder as it was."""
+    folder = out_dir if isinstance(out_dir, OutputFolder) else output_folder(out_dir)
+    with folder.transaction() as tx:
+        tx.write_text("recording.c", render_c(rec))
+        tx.write_text("fw_recording_dof.h", render_dof_header(rec))
+        with open(tx.path("recording.npz"), "wb") as fh:
             np.savez(fh, dof=np.array(rec.dof), source=np.array(rec.source), **rec.arrays)
-        for tmp, final in temps:
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, final)
-    except BaseException:
-        for tmp, _ in temps:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        raise
 
 
 def load_recording(path: Path) -> Recording:
@@ -263,13 +257,16 @@ def main(argv=None) -> int:
     ap.add_argument("--trajectory", required=True, type=Path, help="trajectory.csv written by python -m sim run")
     ap.add_argument("--out", required=True, type=Path, help="output directory")
     ap.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="keep at most this many rows")
+    ap.add_argument("--force", action="store_true",
+                    help="write into a folder holding other files (they are never replaced or removed)")
     args = ap.parse_args(argv)
     try:
+        folder = output_folder(args.out, args.force)     # checked before any work
         n, gains = scenario_gains(args.scenario)
         traj = read_trajectory(args.trajectory, n)
         rec = build_recording(traj, n, gains, args.max_steps, f"{args.scenario} via {args.trajectory}")
-        write_recording(rec, args.out)
-    except RecordingError as exc:
+        write_recording(rec, folder)
+    except (RecordingError, OutputError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"recorded {rec.steps} steps of {rec.dof} links -> {args.out}/recording.c")

@@ -56,7 +56,7 @@ firmware: firmware-build
 	$(PY) -m firmware.check --build $(FW_BUILD) --robot $(FW_ROBOT_FILE) --timeout $(FW_QEMU_TIMEOUT)
 
 firmware-clean:
-	rm -rf $(FW_BUILD)
+	$(call remove_build_dir,$(FW_BUILD))
 
 ALL_TARGETS += firmware
 TEST_PREREQS += firmware-build

@@ -16,7 +16,7 @@ SIM_EXTRA_NAMES := $(foreach f,$(SIM_EXTRA_ROBOTS),$(call sim_robot_name,$(f)))
 SIM_ROBOTS ?= $(CODEGEN_ROBOT) $(SIM_EXTRA_NAMES)
 # Where robot $(1)'s generated C is, and what stands for it as a prerequisite.
 sim_gen_dir = $(if $(filter $(1),$(SIM_EXTRA_NAMES)),$(SIM_BUILD)/gen/$(1)/c,$(SIM_GEN_DIR))
-sim_gen_inputs = $(if $(filter $(1),$(SIM_EXTRA_NAMES)),$(SIM_BUILD)/gen/$(1)/.stamp,\
+sim_gen_inputs = $(if $(filter $(1),$(SIM_EXTRA_NAMES)),$(SIM_BUILD)/gen/$(1).stamp,\
     $(SIM_GEN_DIR)/$(1).c $(SIM_GEN_DIR)/$(1).h $(SIM_GEN_DIR)/$(1)_batch.c $(SIM_GEN_DIR)/$(1)_batch.h $(SIM_GEN_STAMP))
 SIM_CC ?= gcc
 SIM_SRC := sim/csrc/sim_loop.c
@@ -59,8 +59,10 @@ sim-lib: $(SIM_LIBS)
 SIM_GEN_STAMP := $(CODEGEN_STAMP)
 
 define SIM_EXTRA_ROBOT_RULE
-$(SIM_BUILD)/gen/$(call sim_robot_name,$(1))/.stamp: $(1) $(CODEGEN_SOURCES) | $(VENV_STAMP)
-	$(PY) -m derive --robot $(1) --out $$(@D)
+# The stamp lives beside the output folder: inside it, it would be a file no
+# manifest lists, and the next derive would refuse the folder.
+$(SIM_BUILD)/gen/$(call sim_robot_name,$(1)).stamp: $(1) $(CODEGEN_SOURCES) | $(VENV_STAMP)
+	$(PY) -m derive --robot $(1) --out $$(@:.stamp=)
 	@touch $$@
 endef
 $(foreach f,$(SIM_EXTRA_ROBOTS),$(eval $(call SIM_EXTRA_ROBOT_RULE,$(f))))
@@ -115,7 +117,8 @@ sim-bench: $(SIM_LIBS)
 	$(PY) benchmarks/sim/bench_report.py
 
 sim-clean:
-	rm -rf $(SIM_BUILD) report
+	$(call remove_build_dir,$(SIM_BUILD))
+	python3 -m armgen.output remove report --owner sim-report
 
 .PRECIOUS: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM_BUILD)/%/model_folded.o $(SIM_BUILD)/%/model_batch.o
 

@@ -1,32 +1,9 @@
-"""Atomic output: every file is written beside its destination, then renamed.
+"""Atomic single-file writes, for the writers that take a path (trajectory CSV, figures).
 
-A failed or interrupted run therefore leaves either the previous file or
-none, never a half-written one.
+The file is written beside its destination and renamed, so a failed or
+interrupted write leaves the previous file or none, never half of one. Whole
+outputs (several files, a folder) go through armgen.output's transactions.
 """
-from __future__ import annotations
+from armgen.output import atomic_file as atomic_path
 
-import contextlib
-import os
-import tempfile
-from pathlib import Path
-
-
-@contextlib.contextmanager
-def atomic_path(path):
-    """Yield a temporary path in path's directory; rename it to path on success."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.chmod(tmp, 0o644)                 # mkstemp creates 0600; outputs are for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def write_text(path, text: str) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+__all__ = ["atomic_path"]

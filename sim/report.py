@@ -1,23 +1,22 @@
 """`python -m sim report`: run every scenario, write figures, CSVs, summary.json, index.html.
 
-All scenarios are validated before anything runs; all output is written to
-a temporary directory beside the destination and swapped in at the end, so
-a failure leaves the previous report untouched.
+All scenarios and the output folder are checked before anything runs; every
+file is written in one transaction (armgen/output.py) that replaces or removes
+only the files of the previous report's manifest, so a failure leaves the
+previous report untouched and nothing else in the folder is ever touched.
 """
 from __future__ import annotations
 
 import html
 import json
 import multiprocessing
-import os
-import shutil
-import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
 
+from armgen.output import OutputFolder
+
 from . import verdicts
-from .files import write_text
 from .model import generated_model
 from .plots import save_figure, save_tcp_gap_figure
 from .run import Run, simulate
@@ -119,9 +118,14 @@ def render_html(summary: dict) -> str:
     return "\n".join(parts)
 
 
-def make_report(out: Path, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS) -> dict:
+def make_report(out, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS,
+                force: bool = False) -> dict:
+    """Simulate the scenarios and write the report into ``out`` (a path, opened and checked before the
+    first run, or an armgen.output.OutputFolder)."""
     t_start = time.perf_counter()
     scenarios = discover() if scenarios is None else scenarios
+    folder = out if isinstance(out, OutputFolder) else \
+        OutputFolder(out, "sim-report", tool="python -m sim report", force=force)
     runs = []
     for i, sc in enumerate(scenarios, 1):
         r = simulate(sc)
@@ -130,36 +134,18 @@ def make_report(out: Path, scenarios: list[Scenario] | None = None, log=print, w
             f"{r.wall_seconds * 1e3:7.1f} ms")
     t_sim = time.perf_counter()
     summary = build_summary(runs)
-    out = Path(out).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        write_run_outputs(runs, staging, workers)
-        task_figures = write_task_figures(runs, staging)
+    with folder.transaction() as tx:
+        write_run_outputs(runs, tx.root, workers)
+        task_figures = write_task_figures(runs, tx.root)
         for task in summary["tasks"]:
             if task["task"] in task_figures:
                 task["figures"] = task_figures[task["task"]]
         t_out = time.perf_counter()
         summary["timing_s"] = {"simulate": round(t_sim - t_start, 3), "outputs": round(t_out - t_sim, 3)}
-        write_text(staging / "summary.json", json.dumps(summary, indent=1) + "\n")
-        write_text(staging / "index.html", render_html(summary))
-        _swap_in(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+        tx.write_text("summary.json", json.dumps(summary, indent=1) + "\n")
+        tx.write_text("index.html", render_html(summary))
     for task in summary["tasks"]:
         why = f" ({task['reason']})" if task["verdict"] != "matches" else ""
         log(f"task {task['task']:>2}: {task['verdict']}{why}")
-    log(f"report: {out / 'index.html'} ({time.perf_counter() - t_start:.1f} s)")
+    log(f"report: {Path(folder.given) / 'index.html'} ({time.perf_counter() - t_start:.1f} s)")
     return summary
-
-
-def _swap_in(staging: Path, out: Path) -> None:
-    os.chmod(staging, 0o755)
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-        os.rename(out, old / out.name)
-        os.rename(staging, out)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.rename(staging, out)

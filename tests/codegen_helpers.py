@@ -538,7 +538,7 @@ class TargetSet:
         bindings = import_file(out_dir / "python" / f"{robot}_c.py", f"_gen_{robot}_bindings")
         self.bindings_module = bindings
         self.bindings = bindings.load(libs["c_double"])
-        self.casadi_dir = out_dir / "casadi"
+        self.casadi_dir = out_dir / "casadi" / robot
         self._make_bindings = {}
 
     def make_bindings(self, real: str):

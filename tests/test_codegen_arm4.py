@@ -25,8 +25,8 @@ def arm4_targets(arm4_generated, tmp_path_factory):
 
 def test_arm4_generates_every_target(arm4_generated):
     expected = {"c/arm4.h", "c/arm4.c", "c/arm4_batch.h", "c/arm4_batch.c", "c/arm4_check.c",
-                "python/arm4.py", "python/arm4_c.py", "casadi/arm4_casadi.py"}
-    expected |= {f"casadi/{name}.casadi" for name in ARM4_FUNCTIONS}
+                "python/arm4.py", "python/arm4_c.py", "casadi/arm4_casadi.py", ".armgen/derive-arm4.json"}
+    expected |= {f"casadi/arm4/{name}.casadi" for name in ARM4_FUNCTIONS}
     found = {str(p.relative_to(arm4_generated)) for p in arm4_generated.rglob("*") if p.is_file()}
     assert found == expected, f"missing {sorted(expected - found)}, unexpected {sorted(found - expected)}"
     assert "manipulability_report" not in ARM4_FUNCTIONS, "the report's closed form is for 3 links only"

@@ -131,8 +131,8 @@ def test_recorder_writes_all_files_or_none(tmp_path, monkeypatch):
              "m_threshold": 0.0, "eps": 1e-6, "lam": 0.01, "b": np.ones(3), "K_I": np.eye(3)}
     rec = build_recording(traj, 3, gains, 10, "test")
     out = tmp_path / "rec"
-    out.mkdir()
-    (out / "recording.c").write_text("old")
+    write_recording(build_recording(traj, 3, gains | {"lam": 0.5}, 10, "old"), out)   # the previous recording
+    before = {p: p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
 
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
@@ -140,8 +140,8 @@ def test_recorder_writes_all_files_or_none(tmp_path, monkeypatch):
         m.setattr(np, "savez", disk_full)     # the last of the three files fails
         with pytest.raises(OSError):
             write_recording(rec, out)
-    assert (out / "recording.c").read_text() == "old", "a failed write replaced recording.c"
-    assert sorted(p.name for p in out.iterdir()) == ["recording.c"], f"left behind: {sorted(out.iterdir())}"
+    after = {p: p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
+    assert after == before, "a failed write changed the previous recording or left files behind"
     write_recording(rec, out)
     assert load_recording(out / "recording.npz").steps == 3
     assert render_c(rec) == (out / "recording.c").read_text()

@@ -4,6 +4,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from armgen.output import OutputFolder
+
 from ..model import derive_model
 from ..robot import Robot
 from . import render
@@ -19,12 +21,19 @@ def lower_all(module: ModuleSpec) -> dict[str, tuple[Lowered, Lowered]]:
     return {fn.name: (lower(fn, module), lower(fn, module, fold=True)) for fn in module.functions}
 
 
-def generate(robot: Robot, out: Path, log=None) -> ModuleSpec:
-    """Write every target for ``robot`` into ``out`` (atomically)."""
+def output_folder(robot: Robot, out, force: bool = False) -> OutputFolder:
+    """``out`` opened for this robot's files (every check done; raises armgen.output.OutputError)."""
+    return OutputFolder(out, f"derive-{robot.name}", tool="python -m derive", force=force)
+
+
+def generate(robot: Robot, out: Path | OutputFolder, log=None, force: bool = False) -> ModuleSpec:
+    """Write every target for ``robot`` into ``out`` in one transaction. A path is opened (and
+    refused, if it must be) before the derivation starts."""
     def stage(name, t0):
         if log:
             log(name, time.perf_counter() - t0)
 
+    folder = out if isinstance(out, OutputFolder) else output_folder(robot, out, force)
     t0 = time.perf_counter()
     model = derive_model(robot.dof, log=log)
     t0 = time.perf_counter()
@@ -35,14 +44,15 @@ def generate(robot: Robot, out: Path, log=None) -> ModuleSpec:
     stage("cse", t0)
     t0 = time.perf_counter()
     env = render.environment()
-    with render.AtomicOutput(out) as staged:
+    with folder.transaction() as staged:
         for target in (c_target, python_target, casadi_target):
             ctx = target.context(module, lowered)
             for template, name in target.TEMPLATES:
                 staged.write_text(name.format(robot=module.robot), render.render(env, template, ctx))
         stage("render", t0)
         t0 = time.perf_counter()
-        casadi_dir = staged.path("casadi")
-        casadi_target.save_functions(casadi_dir / f"{module.robot}_casadi.py", casadi_dir)
+        # One folder per robot: function names repeat across robots sharing an output folder.
+        casadi_dir = staged.root / "casadi"
+        casadi_target.save_functions(casadi_dir / f"{module.robot}_casadi.py", casadi_dir / module.robot)
         stage("casadi save", t0)
     return module

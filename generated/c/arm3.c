@@ -2017,7 +2017,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
     const arm3_real _tmp11 = ARM3_LIT(0.5)*(k_s/((_tmp10 + eps)*(_tmp10 + eps)));
     const arm3_real _tmp12 = (m_threshold*m_threshold);
     const int _tmp13 = _tmp12 > _tmp10;
-    const arm3_real _tmp14 = ARM3_LIT(0.0)*(-_tmp10 + _tmp12);
+    const arm3_real _tmp14 = ARM3_LIT(0.0)*(-_tmp10 + _tmp12)*eps*k_s;
     tau[0] = ARM3_LIT(0.0);
     tau[1] = -((_tmp13) ? (_tmp11*(-_tmp6*(ARM3_LIT(0.2222222222222222)*_tmp0 + _tmp8) - _tmp8*_tmp9)) : (_tmp14));
     tau[2] = -((_tmp13) ? (_tmp11*(-ARM3_LIT(0.024691358024691357)*(_tmp1*_tmp2) - _tmp6*_tmp8 - _tmp9*(ARM3_LIT(0.2222222222222222)*_tmp2 + _tmp8))) : (_tmp14));
@@ -2045,7 +2045,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
     const arm3_real _tmp15 = ARM3_LIT(0.5)*(k_s/((_tmp14 + eps)*(_tmp14 + eps)));
     const arm3_real _tmp16 = (m_threshold*m_threshold);
     const int _tmp17 = _tmp16 > _tmp14;
-    const arm3_real _tmp18 = ARM3_LIT(0.0)*(-_tmp14 + _tmp16);
+    const arm3_real _tmp18 = ARM3_LIT(0.0)*(-_tmp14 + _tmp16)*eps*k_s;
     const arm3_real _tmp19 = ARM3_LIT(2.0)*_tmp2;
     tau[0] = ARM3_LIT(0.0);
     tau[1] = -((_tmp17) ? (_tmp15*(-_tmp10*_tmp12 - _tmp8*(ARM3_LIT(2.0)*_tmp0*_tmp4 + _tmp10))) : (_tmp18));
@@ -2062,7 +2062,7 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
     const arm3_real _tmp1 = ARM3_LIT(0.012345679012345678)*(_tmp0*_tmp0);
     const arm3_real _tmp2 = (m_threshold*m_threshold);
     tau[0] = ARM3_LIT(0.0);
-    tau[1] = -((_tmp1 < _tmp2) ? (-ARM3_LIT(0.012345679012345678)*(_tmp0*k_s*ARM3_COS(q2)/((_tmp1 + eps)*(_tmp1 + eps)))) : (ARM3_LIT(0.0)*(-_tmp1 + _tmp2)));
+    tau[1] = -((_tmp1 < _tmp2) ? (-ARM3_LIT(0.012345679012345678)*(_tmp0*k_s*ARM3_COS(q2)/((_tmp1 + eps)*(_tmp1 + eps)))) : (ARM3_LIT(0.0)*(-_tmp1 + _tmp2)*eps*k_s));
     tau[2] = ARM3_LIT(0.0);
 #else
     const arm3_real q2 = q[1];
@@ -2073,7 +2073,7 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
     const arm3_real _tmp2 = (_tmp0*_tmp0)*_tmp1;
     const arm3_real _tmp3 = (m_threshold*m_threshold);
     tau[0] = ARM3_LIT(0.0);
-    tau[1] = -((_tmp2 < _tmp3) ? (-_tmp0*_tmp1*k_s*ARM3_COS(q2)/((_tmp2 + eps)*(_tmp2 + eps))) : (ARM3_LIT(0.0)*(-_tmp2 + _tmp3)));
+    tau[1] = -((_tmp2 < _tmp3) ? (-_tmp0*_tmp1*k_s*ARM3_COS(q2)/((_tmp2 + eps)*(_tmp2 + eps))) : (ARM3_LIT(0.0)*(-_tmp2 + _tmp3)*eps*k_s));
     tau[2] = ARM3_LIT(0.0);
 #endif
 }
@@ -2180,7 +2180,7 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
     const arm3_real _tmp70 = ARM3_LIT(0.5)*(k_s/((_tmp69 + eps)*(_tmp69 + eps)));
     const arm3_real _tmp71 = (m_threshold*m_threshold);
     const int _tmp72 = _tmp71 > _tmp69;
-    const arm3_real _tmp73 = ARM3_LIT(0.0)*(-_tmp69 + _tmp71);
+    const arm3_real _tmp73 = ARM3_LIT(0.0)*(-_tmp69 + _tmp71)*eps*k_s;
     const arm3_real _tmp74 = ((_tmp72) ? (_tmp70*(-ARM3_LIT(0.024691358024691357)*(_tmp1*_tmp2) - _tmp66*(ARM3_LIT(0.2222222222222222)*_tmp2 + _tmp67) - _tmp67*_tmp68)) : (_tmp73));
     const arm3_real _tmp75 = ((_tmp72) ? (_tmp70*(-_tmp66*_tmp67 - _tmp68*(ARM3_LIT(0.2222222222222222)*_tmp0 + _tmp67))) : (_tmp73));
     const arm3_real _tmp76 = ARM3_LIT(4.905)*_tmp24;
@@ -2330,7 +2330,7 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
     const arm3_real _tmp86 = ARM3_LIT(0.5)*(k_s/((_tmp85 + eps)*(_tmp85 + eps)));
     const arm3_real _tmp87 = (m_threshold*m_threshold);
     const int _tmp88 = _tmp87 > _tmp85;
-    const arm3_real _tmp89 = ARM3_LIT(0.0)*(-_tmp85 + _tmp87);
+    const arm3_real _tmp89 = ARM3_LIT(0.0)*(-_tmp85 + _tmp87)*eps*k_s;
     const arm3_real _tmp90 = ((_tmp88) ? (_tmp86*(-_tmp4*_tmp82*_tmp84 - _tmp80*(_tmp79*_tmp82 + _tmp81) - _tmp81*_tmp83)) : (_tmp89));
     const arm3_real _tmp91 = ((_tmp88) ? (_tmp86*(-_tmp80*_tmp81 - _tmp83*(ARM3_LIT(2.0)*_tmp18 + _tmp81))) : (_tmp89));
     const arm3_real _tmp92 = _tmp46*g0;
@@ -2446,7 +2446,7 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
     const arm3_real _tmp58 = ARM3_LIT(0.5)*(k_s/((_tmp25 + eps)*(_tmp25 + eps)));
     const arm3_real _tmp59 = (m_threshold*m_threshold);
     const int _tmp60 = _tmp59 > _tmp25;
-    const arm3_real _tmp61 = ARM3_LIT(0.0)*(-_tmp25 + _tmp59);
+    const arm3_real _tmp61 = ARM3_LIT(0.0)*(-_tmp25 + _tmp59)*eps*k_s;
     const arm3_real _tmp62 = ((_tmp60) ? (_tmp58*(-_tmp23*(ARM3_LIT(0.2222222222222222)*_tmp0 + _tmp57) - _tmp24*_tmp57)) : (_tmp61));
     const arm3_real _tmp63 = ((_tmp60) ? (_tmp58*(-ARM3_LIT(0.024691358024691357)*(_tmp1*_tmp2) - _tmp23*_tmp57 - _tmp24*(ARM3_LIT(0.2222222222222222)*_tmp2 + _tmp57))) : (_tmp61));
     const arm3_real _tmp64 = ARM3_LIT(4.905)*_tmp10;
@@ -2568,7 +2568,7 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
     const arm3_real _tmp68 = ARM3_LIT(0.5)*(k_s/((_tmp37 + eps)*(_tmp37 + eps)));
     const arm3_real _tmp69 = (m_threshold*m_threshold);
     const int _tmp70 = _tmp69 > _tmp37;
-    const arm3_real _tmp71 = ARM3_LIT(0.0)*(-_tmp37 + _tmp69);
+    const arm3_real _tmp71 = ARM3_LIT(0.0)*(-_tmp37 + _tmp69)*eps*k_s;
     const arm3_real _tmp72 = ((_tmp70) ? (_tmp68*(-_tmp34*(ARM3_LIT(2.0)*_tmp2*_tmp31 + _tmp67) - _tmp36*_tmp67)) : (_tmp71));
     const arm3_real _tmp73 = ((_tmp70) ? (_tmp68*(-_tmp10*_tmp4*_tmp5*_tmp9 - _tmp34*_tmp67 - _tmp36*(ARM3_LIT(2.0)*_tmp35*_tmp5 + _tmp67))) : (_tmp71));
     const arm3_real _tmp74 = g0*m2;
@@ -2672,7 +2672,7 @@ void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], c
     const arm3_real _tmp52 = -D_2_1*_tmp47 - D_2_2*_tmp48 - K_2_1*_tmp49 - K_2_2*_tmp50;
     const arm3_real _tmp53 = ARM3_LIT(0.012345679012345678)*(_tmp1*_tmp1);
     const arm3_real _tmp54 = (m_threshold*m_threshold);
-    const arm3_real _tmp55 = ((_tmp53 < _tmp54) ? (-ARM3_LIT(0.012345679012345678)*(_tmp1*_tmp2*k_s/((_tmp53 + eps)*(_tmp53 + eps)))) : (ARM3_LIT(0.0)*(-_tmp53 + _tmp54)));
+    const arm3_real _tmp55 = ((_tmp53 < _tmp54) ? (-ARM3_LIT(0.012345679012345678)*(_tmp1*_tmp2*k_s/((_tmp53 + eps)*(_tmp53 + eps)))) : (ARM3_LIT(0.0)*(-_tmp53 + _tmp54)*eps*k_s));
     const arm3_real _tmp56 = ARM3_LIT(4.905)*_tmp10;
     const arm3_real _tmp57 = _tmp56 + ARM3_LIT(14.715)*_tmp8;
     const arm3_real _tmp58 = _tmp29*_tmp34 + _tmp32*_tmp36;
@@ -2783,7 +2783,7 @@ void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], c
     const arm3_real _tmp60 = _tmp7*_tmp8;
     const arm3_real _tmp61 = (_tmp1*_tmp1)*_tmp60;
     const arm3_real _tmp62 = (m_threshold*m_threshold);
-    const arm3_real _tmp63 = ((_tmp61 < _tmp62) ? (-_tmp1*_tmp2*_tmp60*k_s/((_tmp61 + eps)*(_tmp61 + eps))) : (ARM3_LIT(0.0)*(-_tmp61 + _tmp62)));
+    const arm3_real _tmp63 = ((_tmp61 < _tmp62) ? (-_tmp1*_tmp2*_tmp60*k_s/((_tmp61 + eps)*(_tmp61 + eps))) : (ARM3_LIT(0.0)*(-_tmp61 + _tmp62)*eps*k_s));
     const arm3_real _tmp64 = g0*m2;
     const arm3_real _tmp65 = g0*m3;
     const arm3_real _tmp66 = _tmp23*_tmp65*r3;
@@ -4522,7 +4522,7 @@ void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
     const arm3_real _tmp64 = ARM3_LIT(0.5)*(k_s/((_tmp63 + eps)*(_tmp63 + eps)));
     const arm3_real _tmp65 = (m_threshold*m_threshold);
     const int _tmp66 = _tmp65 > _tmp63;
-    const arm3_real _tmp67 = ARM3_LIT(0.0)*(-_tmp63 + _tmp65);
+    const arm3_real _tmp67 = ARM3_LIT(0.0)*(-_tmp63 + _tmp65)*eps*k_s;
     const arm3_real _tmp68 = ((_tmp66) ? (_tmp64*(-_tmp60*(_tmp61 + ARM3_LIT(0.2222222222222222)*cos_q3) - _tmp61*_tmp62 - ARM3_LIT(0.024691358024691357)*(cos_q3*sin_q3))) : (_tmp67));
     const arm3_real _tmp69 = ((_tmp66) ? (_tmp64*(-_tmp60*_tmp61 - _tmp62*(_tmp61 + ARM3_LIT(0.2222222222222222)*cos_q2))) : (_tmp67));
     const arm3_real _tmp70 = ARM3_LIT(4.905)*_tmp18;
@@ -4670,7 +4670,7 @@ void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
     const arm3_real _tmp80 = ARM3_LIT(0.5)*(k_s/((_tmp79 + eps)*(_tmp79 + eps)));
     const arm3_real _tmp81 = (m_threshold*m_threshold);
     const int _tmp82 = _tmp81 > _tmp79;
-    const arm3_real _tmp83 = ARM3_LIT(0.0)*(-_tmp79 + _tmp81);
+    const arm3_real _tmp83 = ARM3_LIT(0.0)*(-_tmp79 + _tmp81)*eps*k_s;
     const arm3_real _tmp84 = ((_tmp82) ? (_tmp80*(-_tmp74*(_tmp73*_tmp76 + _tmp75) - _tmp75*_tmp77 - _tmp76*_tmp78*sin_q3)) : (_tmp83));
     const arm3_real _tmp85 = ((_tmp82) ? (_tmp80*(-_tmp74*_tmp75 - _tmp77*(ARM3_LIT(2.0)*_tmp12 + _tmp75))) : (_tmp83));
     const arm3_real _tmp86 = _tmp40*g0;
@@ -4784,7 +4784,7 @@ void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real c
     const arm3_real _tmp52 = ARM3_LIT(0.5)*(k_s/((_tmp19 + eps)*(_tmp19 + eps)));
     const arm3_real _tmp53 = (m_threshold*m_threshold);
     const int _tmp54 = _tmp53 > _tmp19;
-    const arm3_real _tmp55 = ARM3_LIT(0.0)*(-_tmp19 + _tmp53);
+    const arm3_real _tmp55 = ARM3_LIT(0.0)*(-_tmp19 + _tmp53)*eps*k_s;
     const arm3_real _tmp56 = ((_tmp54) ? (_tmp52*(-_tmp17*(_tmp51 + ARM3_LIT(0.2222222222222222)*cos_q2) - _tmp18*_tmp51)) : (_tmp55));
     const arm3_real _tmp57 = ((_tmp54) ? (_tmp52*(-_tmp17*_tmp51 - _tmp18*(_tmp51 + ARM3_LIT(0.2222222222222222)*cos_q3) - ARM3_LIT(0.024691358024691357)*(cos_q3*sin_q3))) : (_tmp55));
     const arm3_real _tmp58 = ARM3_LIT(4.905)*_tmp4;
@@ -4904,7 +4904,7 @@ void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real c
     const arm3_real _tmp62 = ARM3_LIT(0.5)*(k_s/((_tmp31 + eps)*(_tmp31 + eps)));
     const arm3_real _tmp63 = (m_threshold*m_threshold);
     const int _tmp64 = _tmp63 > _tmp31;
-    const arm3_real _tmp65 = ARM3_LIT(0.0)*(-_tmp31 + _tmp63);
+    const arm3_real _tmp65 = ARM3_LIT(0.0)*(-_tmp31 + _tmp63)*eps*k_s;
     const arm3_real _tmp66 = ((_tmp64) ? (_tmp62*(-_tmp28*(ARM3_LIT(2.0)*_tmp25*cos_q2 + _tmp61) - _tmp30*_tmp61)) : (_tmp65));
     const arm3_real _tmp67 = ((_tmp64) ? (_tmp62*(-_tmp28*_tmp61 - _tmp3*_tmp4*cos_q3*sin_q3 - _tmp30*(ARM3_LIT(2.0)*_tmp29*cos_q3 + _tmp61))) : (_tmp65));
     const arm3_real _tmp68 = g0*m2;
@@ -5006,7 +5006,7 @@ void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real c
     const arm3_real _tmp46 = -D_2_1*_tmp41 - D_2_2*_tmp42 - K_2_1*_tmp43 - K_2_2*_tmp44;
     const arm3_real _tmp47 = ARM3_LIT(0.012345679012345678)*(sin_q2*sin_q2);
     const arm3_real _tmp48 = (m_threshold*m_threshold);
-    const arm3_real _tmp49 = ((_tmp47 < _tmp48) ? (-ARM3_LIT(0.012345679012345678)*(cos_q2*k_s*sin_q2/((_tmp47 + eps)*(_tmp47 + eps)))) : (ARM3_LIT(0.0)*(-_tmp47 + _tmp48)));
+    const arm3_real _tmp49 = ((_tmp47 < _tmp48) ? (-ARM3_LIT(0.012345679012345678)*(cos_q2*k_s*sin_q2/((_tmp47 + eps)*(_tmp47 + eps)))) : (ARM3_LIT(0.0)*(-_tmp47 + _tmp48)*eps*k_s));
     const arm3_real _tmp50 = ARM3_LIT(4.905)*_tmp4;
     const arm3_real _tmp51 = ARM3_LIT(14.715)*_tmp2 + _tmp50;
     const arm3_real _tmp52 = _tmp23*_tmp28 + _tmp26*_tmp30;
@@ -5115,7 +5115,7 @@ void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real c
     const arm3_real _tmp54 = _tmp1*_tmp2;
     const arm3_real _tmp55 = _tmp54*(sin_q2*sin_q2);
     const arm3_real _tmp56 = (m_threshold*m_threshold);
-    const arm3_real _tmp57 = ((_tmp55 < _tmp56) ? (-_tmp54*cos_q2*k_s*sin_q2/((_tmp55 + eps)*(_tmp55 + eps))) : (ARM3_LIT(0.0)*(-_tmp55 + _tmp56)));
+    const arm3_real _tmp57 = ((_tmp55 < _tmp56) ? (-_tmp54*cos_q2*k_s*sin_q2/((_tmp55 + eps)*(_tmp55 + eps))) : (ARM3_LIT(0.0)*(-_tmp55 + _tmp56)*eps*k_s));
     const arm3_real _tmp58 = g0*m2;
     const arm3_real _tmp59 = g0*m3;
     const arm3_real _tmp60 = _tmp17*_tmp59*r3;

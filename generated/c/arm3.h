@@ -461,7 +461,7 @@ void arm3_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], 
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * ops: 60 with parameters from p, 55 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 60 / 51 counting each literal once, as printed
+ * ops: 62 with parameters from p, 57 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 62 / 53 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
@@ -478,7 +478,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
- * ops: 19 with parameters from p, 16 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 19 / 16 counting each literal once, as printed
+ * ops: 21 with parameters from p, 18 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 21 / 18 counting each literal once, as printed
  * trig: 1 sin/cos argument (sin/cos of the angle sums)
  */
 void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3_real m_threshold, arm3_real eps, const arm3_params *p, arm3_real tau[3]);
@@ -511,7 +511,7 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 388 with parameters from p, 353 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 388 / 342 counting each literal once, as printed
+ * ops: 390 with parameters from p, 355 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 390 / 344 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -544,7 +544,7 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 338 with parameters from p, 328 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 338 / 313 counting each literal once, as printed
+ * ops: 340 with parameters from p, 330 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 340 / 315 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -577,7 +577,7 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 310 with parameters from p, 299 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 310 / 288 counting each literal once, as printed
+ * ops: 312 with parameters from p, 301 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 312 / 290 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
 void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -997,7 +997,7 @@ void arm3_cartesian_impedance_sc(const arm3_real sin_q[3], const arm3_real cos_q
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 382 with parameters from p, 347 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 382 / 336 counting each literal once, as printed
+ * ops: 384 with parameters from p, 349 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 384 / 338 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -1034,7 +1034,7 @@ void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 332 with parameters from p, 322 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 332 / 307 counting each literal once, as printed
+ * ops: 334 with parameters from p, 324 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 334 / 309 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
@@ -1071,7 +1071,7 @@ void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real c
  *           [0] tau1  [1] tau2  [2] tau3
  * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
- * ops: 304 with parameters from p, 293 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 304 / 282 counting each literal once, as printed
+ * ops: 306 with parameters from p, 295 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 306 / 284 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);

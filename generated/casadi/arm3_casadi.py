@@ -16,6 +16,15 @@ PARAM_NAMES = ("l1", "l2", "l3", "m1", "m2", "m3", "r1", "r2", "r3", "I1", "I2",
 PARAMS_DEFAULT = (0.3333333333333333, 0.3333333333333333, 0.3333333333333333, 3.0, 3.0, 3.0, 0.16666666666666666, 0.16666666666666666, 0.16666666666666666, 0.027777777777777776, 0.027777777777777776, 0.027777777777777776, 9.81)
 
 
+def _zero_unless_nan(*values):
+    """0 where every value is finite, else NaN: the inactive branch of a
+    conditional still shows a NaN input (CasADi folds 0 * x to 0)."""
+    finite = casadi.fabs(values[0]) < casadi.inf
+    for value in values[1:]:
+        finite = casadi.logic_and(finite, casadi.fabs(value) < casadi.inf)
+    return casadi.if_else(finite, 0, float("nan"))
+
+
 def fk():
     """TCP pose [x, y, phi] of the tip of the last link."""
     q = casadi.SX.sym("q", 3)
@@ -1445,7 +1454,7 @@ def singularity_avoidance():
     _tmp15 = (0.5)*k_s/(_tmp14 + eps)**2
     _tmp16 = m_threshold**2
     _tmp17 = (_tmp16 > _tmp14)
-    _tmp18 = 0.0*(-_tmp14 + _tmp16)
+    _tmp18 = _zero_unless_nan(-_tmp14 + _tmp16, eps, k_s)
     _tmp19 = 2.0*_tmp2
     tau_out = casadi.SX(3, 1)
     tau_out[0] = 0.0
@@ -1483,7 +1492,7 @@ def singularity_avoidance_report():
     _tmp3 = m_threshold**2
     tau_out = casadi.SX(3, 1)
     tau_out[0] = 0.0
-    tau_out[1] = -casadi.if_else((_tmp2 < _tmp3), -_tmp0*_tmp1*k_s*casadi.cos(q2)/(_tmp2 + eps)**2, 0.0*(-_tmp2 + _tmp3))
+    tau_out[1] = -casadi.if_else((_tmp2 < _tmp3), -_tmp0*_tmp1*k_s*casadi.cos(q2)/(_tmp2 + eps)**2, _zero_unless_nan(-_tmp2 + _tmp3, eps, k_s))
     tau_out[2] = 0.0
     return casadi.Function("singularity_avoidance_report", [q, k_s, m_threshold, eps, params], [tau_out], ["q", "k_s", "m_threshold", "eps", "params"], ["tau"], {"cse": True})
 
@@ -1628,7 +1637,7 @@ def complete_control():
     _tmp86 = (0.5)*k_s/(_tmp85 + eps)**2
     _tmp87 = m_threshold**2
     _tmp88 = (_tmp87 > _tmp85)
-    _tmp89 = 0.0*(-_tmp85 + _tmp87)
+    _tmp89 = _zero_unless_nan(-_tmp85 + _tmp87, eps, k_s)
     _tmp90 = casadi.if_else(_tmp88, _tmp86*(-_tmp4*_tmp82*_tmp84 - _tmp80*(_tmp79*_tmp82 + _tmp81) - _tmp81*_tmp83), _tmp89)
     _tmp91 = casadi.if_else(_tmp88, _tmp86*(-_tmp80*_tmp81 - _tmp83*(2.0*_tmp18 + _tmp81)), _tmp89)
     _tmp92 = _tmp46*g0
@@ -1777,7 +1786,7 @@ def complete_control_static():
     _tmp68 = (0.5)*k_s/(_tmp37 + eps)**2
     _tmp69 = m_threshold**2
     _tmp70 = (_tmp69 > _tmp37)
-    _tmp71 = 0.0*(-_tmp37 + _tmp69)
+    _tmp71 = _zero_unless_nan(-_tmp37 + _tmp69, eps, k_s)
     _tmp72 = casadi.if_else(_tmp70, _tmp68*(-_tmp34*(2.0*_tmp2*_tmp31 + _tmp67) - _tmp36*_tmp67), _tmp71)
     _tmp73 = casadi.if_else(_tmp70, _tmp68*(-_tmp10*_tmp4*_tmp5*_tmp9 - _tmp34*_tmp67 - _tmp36*(2.0*_tmp35*_tmp5 + _tmp67)), _tmp71)
     _tmp74 = g0*m2
@@ -1912,7 +1921,7 @@ def complete_control_report():
     _tmp60 = _tmp7*_tmp8
     _tmp61 = _tmp1**2*_tmp60
     _tmp62 = m_threshold**2
-    _tmp63 = casadi.if_else((_tmp61 < _tmp62), -_tmp1*_tmp2*_tmp60*k_s/(_tmp61 + eps)**2, 0.0*(-_tmp61 + _tmp62))
+    _tmp63 = casadi.if_else((_tmp61 < _tmp62), -_tmp1*_tmp2*_tmp60*k_s/(_tmp61 + eps)**2, _zero_unless_nan(-_tmp61 + _tmp62, eps, k_s))
     _tmp64 = g0*m2
     _tmp65 = g0*m3
     _tmp66 = _tmp23*_tmp65*r3
@@ -2333,6 +2342,6 @@ def save_all(folder):
 
 
 def load(name, folder=None):
-    """casadi.Function.load of a saved function (default: beside this module)."""
-    folder = Path(__file__).resolve().parent if folder is None else Path(folder)
+    """casadi.Function.load of a saved function (default: arm3/ beside this module)."""
+    folder = Path(__file__).resolve().parent / "arm3" if folder is None else Path(folder)
     return casadi.Function.load(str(folder / f"{name}.casadi"))

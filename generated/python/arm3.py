@@ -5,10 +5,17 @@ Every function takes arrays of their core shape or with leading batch
 dimensions (q of shape (3,) or (B, 3); all inputs broadcast) and returns
 arrays of shape batch + core. Matrices are (rows, cols), row-major like C.
 Robot parameters come from the keyword ``params`` (a Params), defaulting to
-the robot file's values.
+the robot file's values; each field is checked like an input and broadcasts
+with the batch (length of shape (3,) or (B, 3), gravity a number or (B,)).
+Inputs must hold real numbers (int or float: not bool, complex, text or
+None) of the core shape or (..., core); anything else raises one ValueError
+naming the function, the argument, what it must be and what it got. The C
+bindings (arm3_c.py) accept and refuse exactly the same.
+A NaN in an input is NaN in every output it reaches (docs/c_api.md).
 """
 from __future__ import annotations
 
+import numbers
 import warnings
 from typing import NamedTuple
 
@@ -18,7 +25,8 @@ DOF = 3
 
 
 class Params(NamedTuple):
-    """Robot parameters, SI units; each field a sequence over links (gravity a scalar)."""
+    """Robot parameters, SI units: each link field of shape (3,) or (..., 3),
+    gravity a number or of shape (...); leading dimensions broadcast with the batch."""
     length: tuple
     mass: tuple
     com: tuple
@@ -33,18 +41,72 @@ DEFAULT_PARAMS = Params(
     inertia=(0.027777777777777776, 0.027777777777777776, 0.027777777777777776),
     gravity=9.81,
 )
+PARAM_CORES = Params(length=(DOF,), mass=(DOF,), com=(DOF,), inertia=(DOF,), gravity=())
+
+
+def _not_real(array):
+    """The first entry that is not a real number, as text for a message (None: all are)."""
+    if array.dtype.kind in "iuf":
+        return None
+    for x in array.flat:
+        x = x.item() if isinstance(x, numpy.generic) else x
+        if isinstance(x, bool) or not isinstance(x, numbers.Real):
+            return _text(x)
+    return None if array.dtype.kind == "O" else f"dtype {array.dtype}"
+
+
+def _text(x):
+    text = repr(x)
+    return f"{type(x).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
 
 def _as_input(value, core, function, name):
-    """float64 array whose trailing dimensions are ``core``; one clear error otherwise."""
-    array = numpy.asarray(value, dtype=numpy.float64)
+    """float64 array of shape core or (..., *core) holding real numbers (int or
+    float; not bool, complex, text or None); ValueError naming the argument otherwise."""
+    expected = f"{core} or (..., {', '.join(map(str, core))})" if core else "() or any batch shape"
+    try:
+        array = numpy.asarray(value)
+    except ValueError:
+        raise ValueError(f"{function}: {name} must have shape {expected}, got a ragged sequence") from None
+    bad = _not_real(array)
+    if bad is not None:
+        raise ValueError(f"{function}: {name} must hold real numbers (int or float), got {bad}")
     if array.ndim < len(core) or array.shape[array.ndim - len(core):] != core:
-        raise ValueError(f"{function}: {name} must have shape {core} or (..., {', '.join(map(str, core))}), got {array.shape}")
-    return array
+        raise ValueError(f"{function}: {name} must have shape {expected}, got {array.shape}")
+    try:
+        return array.astype(numpy.float64)
+    except OverflowError:           # an int or Fraction beyond the double range
+        raise ValueError(f"{function}: {name} must hold real numbers within the double range, "
+                         f"got {_text(max(array.flat, key=abs))}") from None
 
 
-def _batch_shape(*arrays_and_core_ndims):
-    return numpy.broadcast_shapes(*(a.shape[:a.ndim - k] for a, k in arrays_and_core_ndims))
+def _as_params(params, function):
+    """The robot parameters as a Params of float64 arrays, each field checked like an input."""
+    if params is None:
+        return _DEFAULT
+    if not all(hasattr(params, field) for field in Params._fields):
+        raise ValueError(f"{function}: params must be a Params (fields {', '.join(Params._fields)}), "
+                         f"got {type(params).__name__}")
+    return Params(*(_as_input(getattr(params, field), core, function, f"params.{field}")
+                    for field, core in zip(Params._fields, PARAM_CORES)))
+
+
+_DEFAULT = _as_params(DEFAULT_PARAMS, "DEFAULT_PARAMS")
+
+
+def _params_batch(params):
+    """(name, field, core ndim): the parameters' leading dimensions join the batch."""
+    return [(f"params.{name}", value, len(core)) for name, value, core in zip(Params._fields, params, PARAM_CORES)]
+
+
+def _batch_shape(function, *named_arrays_and_core_ndims):
+    """The broadcast of every argument's leading (batch) dimensions; ValueError naming them otherwise."""
+    shapes = [(name, a.shape[:a.ndim - k]) for name, a, k in named_arrays_and_core_ndims]
+    try:
+        return numpy.broadcast_shapes(*(shape for _, shape in shapes))
+    except ValueError:
+        listed = ", ".join(f"{name} {shape}" for name, shape in shapes if shape)
+        raise ValueError(f"{function}: the batch dimensions do not broadcast: {listed}") from None
 
 
 def _warn_if_zero(value, function, name):
@@ -58,16 +120,16 @@ def fk(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         pose (..., 3): TCP pose
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'fk', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    params = _as_params(params, 'fk')
+    batch = _batch_shape('fk', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -85,16 +147,16 @@ def jacobian(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'jacobian', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    params = _as_params(params, 'jacobian')
+    batch = _batch_shape('jacobian', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -122,17 +184,17 @@ def fk_jacobian(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns a tuple:
         pose (..., 3): TCP pose
         J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'fk_jacobian', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    params = _as_params(params, 'fk_jacobian')
+    batch = _batch_shape('fk_jacobian', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -167,17 +229,17 @@ def jacobian_dot(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         Jdot (..., 3, 3): d/dt of the pose Jacobian (m/(rad s))
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'jacobian_dot', 'q')
     dq = _as_input(dq, (3,), 'jacobian_dot', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    params = _as_params(params, 'jacobian_dot')
+    batch = _batch_shape('jacobian_dot', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -214,17 +276,17 @@ def tcp_velocity(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         velocity (..., 3): TCP velocity
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'tcp_velocity', 'q')
     dq = _as_input(dq, (3,), 'tcp_velocity', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    params = _as_params(params, 'tcp_velocity')
+    batch = _batch_shape('tcp_velocity', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -249,24 +311,24 @@ def mass_matrix(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         M (..., 3, 3): inertia matrix (kg m^2)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'mass_matrix', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    params = _as_params(params, 'mass_matrix')
+    batch = _batch_shape('mass_matrix', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     _tmp0 = numpy.cos(q2)
@@ -304,20 +366,20 @@ def coriolis_matrix(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         C (..., 3, 3): Coriolis matrix (kg m^2/s)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'coriolis_matrix', 'q')
     dq = _as_input(dq, (3,), 'coriolis_matrix', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    params = _as_params(params, 'coriolis_matrix')
+    batch = _batch_shape('coriolis_matrix', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     dq1 = dq[..., 0]
@@ -364,20 +426,20 @@ def coriolis_torque(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         c (..., 3): C(q, dq) dq (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'coriolis_torque', 'q')
     dq = _as_input(dq, (3,), 'coriolis_torque', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    params = _as_params(params, 'coriolis_torque')
+    batch = _batch_shape('coriolis_torque', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     dq1 = dq[..., 0]
@@ -410,21 +472,21 @@ def gravity_torque(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         g (..., 3): gravity torque (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'gravity_torque', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    params = _as_params(params, 'gravity_torque')
+    batch = _batch_shape('gravity_torque', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -445,27 +507,27 @@ def mass_coriolis_gravity(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns a tuple:
         M (..., 3, 3): inertia matrix (kg m^2)
         c (..., 3): C(q, dq) dq (N m)
         g (..., 3): gravity torque (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'mass_coriolis_gravity', 'q')
     dq = _as_input(dq, (3,), 'mass_coriolis_gravity', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    params = _as_params(params, 'mass_coriolis_gravity')
+    batch = _batch_shape('mass_coriolis_gravity', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -537,25 +599,25 @@ def momentum(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         momentum (..., 3): generalised momentum (N m s)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'momentum', 'q')
     dq = _as_input(dq, (3,), 'momentum', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    params = _as_params(params, 'momentum')
+    batch = _batch_shape('momentum', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     dq1 = dq[..., 0]
@@ -590,26 +652,26 @@ def forward_dynamics(q, dq, tau, *, params=None):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
         tau (..., 3): applied joint torques (N m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         ddq (..., 3): joint accelerations (rad/s^2)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'forward_dynamics', 'q')
     dq = _as_input(dq, (3,), 'forward_dynamics', 'dq')
     tau = _as_input(tau, (3,), 'forward_dynamics', 'tau')
-    batch = _batch_shape((q, 1), (dq, 1), (tau, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    params = _as_params(params, 'forward_dynamics')
+    batch = _batch_shape('forward_dynamics', ('q', q, 1), ('dq', dq, 1), ('tau', tau, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -673,16 +735,16 @@ def manipulability(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         m scalar or (...): manipulability (m^2)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'manipulability', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    params = _as_params(params, 'manipulability')
+    batch = _batch_shape('manipulability', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     _tmp0 = numpy.cos(q2)
@@ -701,15 +763,15 @@ def manipulability_report(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         m scalar or (...): manipulability (m^2)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'manipulability_report', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
+    params = _as_params(params, 'manipulability_report')
+    batch = _batch_shape('manipulability_report', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
     q2 = q[..., 1]
     m = numpy.empty(batch + ())
     m[...] = l1*l2*abs(numpy.sin(q2))
@@ -722,19 +784,19 @@ def manipulability_gradient(q, eps=1e-06, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         eps scalar or (...): smoothing of sqrt(m^2 + eps^2) (m^2)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         grad (..., 3): gradient (m^2/rad)
     Regularised by eps (default 1e-06): differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'manipulability_gradient', 'q')
     eps = _as_input(eps, (), 'manipulability_gradient', 'eps')
+    params = _as_params(params, 'manipulability_gradient')
     _warn_if_zero(eps, 'manipulability_gradient', 'eps')
-    batch = _batch_shape((q, 1), (eps, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    batch = _batch_shape('manipulability_gradient', ('q', q, 1), ('eps', eps, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     eps = eps
@@ -767,19 +829,19 @@ def pseudo_inverse(q, lam=0.001, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         Jpinv (..., 3, 2): pseudo-inverse, n x 2 (1/m)
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'pseudo_inverse', 'q')
     lam = _as_input(lam, (), 'pseudo_inverse', 'lam')
+    params = _as_params(params, 'pseudo_inverse')
     _warn_if_zero(lam, 'pseudo_inverse', 'lam')
-    batch = _batch_shape((q, 1), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    batch = _batch_shape('pseudo_inverse', ('q', q, 1), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -841,28 +903,28 @@ def nullspace_projector(q, lam=0.001, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         N (..., 3, 3): projector (unitless)
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'nullspace_projector', 'q')
     lam = _as_input(lam, (), 'nullspace_projector', 'lam')
+    params = _as_params(params, 'nullspace_projector')
     _warn_if_zero(lam, 'nullspace_projector', 'lam')
-    batch = _batch_shape((q, 1), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    batch = _batch_shape('nullspace_projector', ('q', q, 1), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -956,19 +1018,19 @@ def nullspace_projector_static(q, lam=0.001, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         N (..., 3, 3): projector (unitless)
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'nullspace_projector_static', 'q')
     lam = _as_input(lam, (), 'nullspace_projector_static', 'lam')
+    params = _as_params(params, 'nullspace_projector_static')
     _warn_if_zero(lam, 'nullspace_projector_static', 'lam')
-    batch = _batch_shape((q, 1), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    batch = _batch_shape('nullspace_projector_static', ('q', q, 1), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -1041,21 +1103,21 @@ def gravity_compensation(q, *, params=None):
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'gravity_compensation', 'q')
-    batch = _batch_shape((q, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    params = _as_params(params, 'gravity_compensation')
+    batch = _batch_shape('gravity_compensation', ('q', q, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -1079,25 +1141,25 @@ def joint_pd(q, dq, q_d, K_p, K_d, *, params=None):
         q_d (..., 3): joint target (rad)
         K_p (..., 3, 3): joint stiffness (N m/rad)
         K_d (..., 3, 3): joint damping (N m s/rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'joint_pd', 'q')
     dq = _as_input(dq, (3,), 'joint_pd', 'dq')
     q_d = _as_input(q_d, (3,), 'joint_pd', 'q_d')
     K_p = _as_input(K_p, (3, 3), 'joint_pd', 'K_p')
     K_d = _as_input(K_d, (3, 3), 'joint_pd', 'K_d')
-    batch = _batch_shape((q, 1), (dq, 1), (q_d, 1), (K_p, 2), (K_d, 2))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    params = _as_params(params, 'joint_pd')
+    batch = _batch_shape('joint_pd', ('q', q, 1), ('dq', dq, 1), ('q_d', q_d, 1), ('K_p', K_p, 2), ('K_d', K_d, 2), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -1150,17 +1212,17 @@ def joint_pd_uncompensated(q, dq, q_d, K_p, K_d, *, params=None):
         q_d (..., 3): joint target (rad)
         K_p (..., 3, 3): joint stiffness (N m/rad)
         K_d (..., 3, 3): joint damping (N m s/rad)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'joint_pd_uncompensated', 'q')
     dq = _as_input(dq, (3,), 'joint_pd_uncompensated', 'dq')
     q_d = _as_input(q_d, (3,), 'joint_pd_uncompensated', 'q_d')
     K_p = _as_input(K_p, (3, 3), 'joint_pd_uncompensated', 'K_p')
     K_d = _as_input(K_d, (3, 3), 'joint_pd_uncompensated', 'K_d')
-    batch = _batch_shape((q, 1), (dq, 1), (q_d, 1), (K_p, 2), (K_d, 2))
+    params = _as_params(params, 'joint_pd_uncompensated')
+    batch = _batch_shape('joint_pd_uncompensated', ('q', q, 1), ('dq', dq, 1), ('q_d', q_d, 1), ('K_p', K_p, 2), ('K_d', K_d, 2), *_params_batch(params))
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -1207,26 +1269,26 @@ def cartesian_impedance(q, dq, x_d, K, D, *, params=None):
         x_d (..., 2): TCP position target [x, y] (m)
         K (..., 2, 2): Cartesian stiffness (N/m), rows/cols x, y
         D (..., 2, 2): Cartesian damping (N s/m), rows/cols x, y
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'cartesian_impedance', 'q')
     dq = _as_input(dq, (3,), 'cartesian_impedance', 'dq')
     x_d = _as_input(x_d, (2,), 'cartesian_impedance', 'x_d')
     K = _as_input(K, (2, 2), 'cartesian_impedance', 'K')
     D = _as_input(D, (2, 2), 'cartesian_impedance', 'D')
-    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    params = _as_params(params, 'cartesian_impedance')
+    batch = _batch_shape('cartesian_impedance', ('q', q, 1), ('dq', dq, 1), ('x_d', x_d, 1), ('K', K, 2), ('D', D, 2), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -1284,30 +1346,30 @@ def nullspace_damping(q, dq, D_null, lam=0.001, *, params=None):
         dq (..., 3): joint velocities (rad/s)
         D_null (..., 3, 3): nullspace joint damping (N m s/rad)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'nullspace_damping', 'q')
     dq = _as_input(dq, (3,), 'nullspace_damping', 'dq')
     D_null = _as_input(D_null, (3, 3), 'nullspace_damping', 'D_null')
     lam = _as_input(lam, (), 'nullspace_damping', 'lam')
+    params = _as_params(params, 'nullspace_damping')
     _warn_if_zero(lam, 'nullspace_damping', 'lam')
-    batch = _batch_shape((q, 1), (dq, 1), (D_null, 2), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    batch = _batch_shape('nullspace_damping', ('q', q, 1), ('dq', dq, 1), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -1418,21 +1480,21 @@ def nullspace_damping_static(q, dq, D_null, lam=0.001, *, params=None):
         dq (..., 3): joint velocities (rad/s)
         D_null (..., 3, 3): nullspace joint damping (N m s/rad)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'nullspace_damping_static', 'q')
     dq = _as_input(dq, (3,), 'nullspace_damping_static', 'dq')
     D_null = _as_input(D_null, (3, 3), 'nullspace_damping_static', 'D_null')
     lam = _as_input(lam, (), 'nullspace_damping_static', 'lam')
+    params = _as_params(params, 'nullspace_damping_static')
     _warn_if_zero(lam, 'nullspace_damping_static', 'lam')
-    batch = _batch_shape((q, 1), (dq, 1), (D_null, 2), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    batch = _batch_shape('nullspace_damping_static', ('q', q, 1), ('dq', dq, 1), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q1 = q[..., 0]
     q2 = q[..., 1]
     q3 = q[..., 2]
@@ -1523,21 +1585,21 @@ def singularity_avoidance(q, k_s, m_threshold, eps=1e-06, *, params=None):
         k_s scalar or (...): singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
         m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
         eps scalar or (...): regulariser added to m^2 (m^4)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'singularity_avoidance', 'q')
     k_s = _as_input(k_s, (), 'singularity_avoidance', 'k_s')
     m_threshold = _as_input(m_threshold, (), 'singularity_avoidance', 'm_threshold')
     eps = _as_input(eps, (), 'singularity_avoidance', 'eps')
+    params = _as_params(params, 'singularity_avoidance')
     _warn_if_zero(eps, 'singularity_avoidance', 'eps')
-    batch = _batch_shape((q, 1), (k_s, 0), (m_threshold, 0), (eps, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
+    batch = _batch_shape('singularity_avoidance', ('q', q, 1), ('k_s', k_s, 0), ('m_threshold', m_threshold, 0), ('eps', eps, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     k_s = k_s
@@ -1561,7 +1623,7 @@ def singularity_avoidance(q, k_s, m_threshold, eps=1e-06, *, params=None):
     _tmp15 = (0.5)*k_s/(_tmp14 + eps)**2
     _tmp16 = m_threshold**2
     _tmp17 = numpy.greater(_tmp16, _tmp14)
-    _tmp18 = 0.0*(-_tmp14 + _tmp16)
+    _tmp18 = 0.0*(-_tmp14 + _tmp16)*eps*k_s
     _tmp19 = 2.0*_tmp2
     tau = numpy.empty(batch + (3,))
     tau[..., 0] = 0.0
@@ -1578,20 +1640,20 @@ def singularity_avoidance_report(q, k_s, m_threshold, eps=1e-06, *, params=None)
         k_s scalar or (...): singularity-avoidance gain (N m^5, U = k_s / (2 (m^2 + eps)))
         m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
         eps scalar or (...): regulariser added to m^2 (m^4)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'singularity_avoidance_report', 'q')
     k_s = _as_input(k_s, (), 'singularity_avoidance_report', 'k_s')
     m_threshold = _as_input(m_threshold, (), 'singularity_avoidance_report', 'm_threshold')
     eps = _as_input(eps, (), 'singularity_avoidance_report', 'eps')
+    params = _as_params(params, 'singularity_avoidance_report')
     _warn_if_zero(eps, 'singularity_avoidance_report', 'eps')
-    batch = _batch_shape((q, 1), (k_s, 0), (m_threshold, 0), (eps, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
+    batch = _batch_shape('singularity_avoidance_report', ('q', q, 1), ('k_s', k_s, 0), ('m_threshold', m_threshold, 0), ('eps', eps, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
     q2 = q[..., 1]
     k_s = k_s
     m_threshold = m_threshold
@@ -1602,7 +1664,7 @@ def singularity_avoidance_report(q, k_s, m_threshold, eps=1e-06, *, params=None)
     _tmp3 = m_threshold**2
     tau = numpy.empty(batch + (3,))
     tau[..., 0] = 0.0
-    tau[..., 1] = -numpy.where(numpy.less(_tmp2, _tmp3), -_tmp0*_tmp1*k_s*numpy.cos(q2)/(_tmp2 + eps)**2, 0.0*(-_tmp2 + _tmp3))
+    tau[..., 1] = -numpy.where(numpy.less(_tmp2, _tmp3), -_tmp0*_tmp1*k_s*numpy.cos(q2)/(_tmp2 + eps)**2, 0.0*(-_tmp2 + _tmp3)*eps*k_s)
     tau[..., 2] = 0.0
     return tau
 
@@ -1621,13 +1683,12 @@ def complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=
         m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
         eps scalar or (...): regulariser added to m^2 (m^4)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'complete_control', 'q')
     dq = _as_input(dq, (3,), 'complete_control', 'dq')
     x_d = _as_input(x_d, (2,), 'complete_control', 'x_d')
@@ -1638,21 +1699,22 @@ def complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=
     m_threshold = _as_input(m_threshold, (), 'complete_control', 'm_threshold')
     eps = _as_input(eps, (), 'complete_control', 'eps')
     lam = _as_input(lam, (), 'complete_control', 'lam')
+    params = _as_params(params, 'complete_control')
     _warn_if_zero(eps, 'complete_control', 'eps')
     _warn_if_zero(lam, 'complete_control', 'lam')
-    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (D_null, 2), (k_s, 0), (m_threshold, 0), (eps, 0), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    batch = _batch_shape('complete_control', ('q', q, 1), ('dq', dq, 1), ('x_d', x_d, 1), ('K', K, 2), ('D', D, 2), ('D_null', D_null, 2), ('k_s', k_s, 0), ('m_threshold', m_threshold, 0), ('eps', eps, 0), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -1772,7 +1834,7 @@ def complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=
     _tmp86 = (0.5)*k_s/(_tmp85 + eps)**2
     _tmp87 = m_threshold**2
     _tmp88 = numpy.greater(_tmp87, _tmp85)
-    _tmp89 = 0.0*(-_tmp85 + _tmp87)
+    _tmp89 = 0.0*(-_tmp85 + _tmp87)*eps*k_s
     _tmp90 = numpy.where(_tmp88, _tmp86*(-_tmp4*_tmp82*_tmp84 - _tmp80*(_tmp79*_tmp82 + _tmp81) - _tmp81*_tmp83), _tmp89)
     _tmp91 = numpy.where(_tmp88, _tmp86*(-_tmp80*_tmp81 - _tmp83*(2.0*_tmp18 + _tmp81)), _tmp89)
     _tmp92 = _tmp46*g0
@@ -1813,13 +1875,12 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
         m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
         eps scalar or (...): regulariser added to m^2 (m^4)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'complete_control_static', 'q')
     dq = _as_input(dq, (3,), 'complete_control_static', 'dq')
     x_d = _as_input(x_d, (2,), 'complete_control_static', 'x_d')
@@ -1830,18 +1891,19 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     m_threshold = _as_input(m_threshold, (), 'complete_control_static', 'm_threshold')
     eps = _as_input(eps, (), 'complete_control_static', 'eps')
     lam = _as_input(lam, (), 'complete_control_static', 'lam')
+    params = _as_params(params, 'complete_control_static')
     _warn_if_zero(eps, 'complete_control_static', 'eps')
     _warn_if_zero(lam, 'complete_control_static', 'lam')
-    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (D_null, 2), (k_s, 0), (m_threshold, 0), (eps, 0), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    batch = _batch_shape('complete_control_static', ('q', q, 1), ('dq', dq, 1), ('x_d', x_d, 1), ('K', K, 2), ('D', D, 2), ('D_null', D_null, 2), ('k_s', k_s, 0), ('m_threshold', m_threshold, 0), ('eps', eps, 0), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -1943,7 +2005,7 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     _tmp68 = (0.5)*k_s/(_tmp37 + eps)**2
     _tmp69 = m_threshold**2
     _tmp70 = numpy.greater(_tmp69, _tmp37)
-    _tmp71 = 0.0*(-_tmp37 + _tmp69)
+    _tmp71 = 0.0*(-_tmp37 + _tmp69)*eps*k_s
     _tmp72 = numpy.where(_tmp70, _tmp68*(-_tmp34*(2.0*_tmp2*_tmp31 + _tmp67) - _tmp36*_tmp67), _tmp71)
     _tmp73 = numpy.where(_tmp70, _tmp68*(-_tmp10*_tmp4*_tmp5*_tmp9 - _tmp34*_tmp67 - _tmp36*(2.0*_tmp35*_tmp5 + _tmp67)), _tmp71)
     _tmp74 = g0*m2
@@ -1978,13 +2040,12 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
         m_threshold scalar or (...): manipulability below which avoidance acts (m^2)
         eps scalar or (...): regulariser added to m^2 (m^4)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'complete_control_report', 'q')
     dq = _as_input(dq, (3,), 'complete_control_report', 'dq')
     x_d = _as_input(x_d, (2,), 'complete_control_report', 'x_d')
@@ -1995,18 +2056,19 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     m_threshold = _as_input(m_threshold, (), 'complete_control_report', 'm_threshold')
     eps = _as_input(eps, (), 'complete_control_report', 'eps')
     lam = _as_input(lam, (), 'complete_control_report', 'lam')
+    params = _as_params(params, 'complete_control_report')
     _warn_if_zero(eps, 'complete_control_report', 'eps')
     _warn_if_zero(lam, 'complete_control_report', 'lam')
-    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (D_null, 2), (k_s, 0), (m_threshold, 0), (eps, 0), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
+    batch = _batch_shape('complete_control_report', ('q', q, 1), ('dq', dq, 1), ('x_d', x_d, 1), ('K', K, 2), ('D', D, 2), ('D_null', D_null, 2), ('k_s', k_s, 0), ('m_threshold', m_threshold, 0), ('eps', eps, 0), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -2100,7 +2162,7 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
     _tmp60 = _tmp7*_tmp8
     _tmp61 = _tmp1**2*_tmp60
     _tmp62 = m_threshold**2
-    _tmp63 = numpy.where(numpy.less(_tmp61, _tmp62), -_tmp1*_tmp2*_tmp60*k_s/(_tmp61 + eps)**2, 0.0*(-_tmp61 + _tmp62))
+    _tmp63 = numpy.where(numpy.less(_tmp61, _tmp62), -_tmp1*_tmp2*_tmp60*k_s/(_tmp61 + eps)**2, 0.0*(-_tmp61 + _tmp62)*eps*k_s)
     _tmp64 = g0*m2
     _tmp65 = g0*m3
     _tmp66 = _tmp23*_tmp65*r3
@@ -2130,12 +2192,11 @@ def operational_space_control(q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=
         b (..., 3): joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)
         D_null (..., 3, 3): nullspace joint damping (N m s/rad)
         lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'operational_space_control', 'q')
     dq = _as_input(dq, (3,), 'operational_space_control', 'dq')
     x_d = _as_input(x_d, (2,), 'operational_space_control', 'x_d')
@@ -2144,20 +2205,21 @@ def operational_space_control(q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=
     b = _as_input(b, (3,), 'operational_space_control', 'b')
     D_null = _as_input(D_null, (3, 3), 'operational_space_control', 'D_null')
     lam = _as_input(lam, (), 'operational_space_control', 'lam')
+    params = _as_params(params, 'operational_space_control')
     _warn_if_zero(lam, 'operational_space_control', 'lam')
-    batch = _batch_shape((q, 1), (dq, 1), (x_d, 1), (K, 2), (D, 2), (b, 1), (D_null, 2), (lam, 0))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    l3 = params.length[2]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    batch = _batch_shape('operational_space_control', ('q', q, 1), ('dq', dq, 1), ('x_d', x_d, 1), ('K', K, 2), ('D', D, 2), ('b', b, 1), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]
@@ -2323,26 +2385,26 @@ def observer_init(q, dq, *, params=None):
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
         dq (..., 3): joint velocities (rad/s)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns a tuple:
         sigma (..., 3): observer integral state p(0) + int(...) (N m s)
         tau_hat (..., 3): external torque estimate (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'observer_init', 'q')
     dq = _as_input(dq, (3,), 'observer_init', 'dq')
-    batch = _batch_shape((q, 1), (dq, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    params = _as_params(params, 'observer_init')
+    batch = _batch_shape('observer_init', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     q2 = q[..., 1]
     q3 = q[..., 2]
     dq1 = dq[..., 0]
@@ -2385,12 +2447,11 @@ def observer_step(q, dq, tau, K_I, dt, sigma, tau_hat, *, params=None):
         dt scalar or (...): observer step (s)
         sigma (..., 3): observer integral state p(0) + int(...) (N m s)
         tau_hat (..., 3): external torque estimate (N m)
-        params: robot parameters (default: the robot file's values)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns a tuple:
         sigma (..., 3): observer integral state p(0) + int(...) (N m s)
         tau_hat (..., 3): external torque estimate (N m)
     """
-    params = DEFAULT_PARAMS if params is None else params
     q = _as_input(q, (3,), 'observer_step', 'q')
     dq = _as_input(dq, (3,), 'observer_step', 'dq')
     tau = _as_input(tau, (3,), 'observer_step', 'tau')
@@ -2398,18 +2459,19 @@ def observer_step(q, dq, tau, K_I, dt, sigma, tau_hat, *, params=None):
     dt = _as_input(dt, (), 'observer_step', 'dt')
     sigma = _as_input(sigma, (3,), 'observer_step', 'sigma')
     tau_hat = _as_input(tau_hat, (3,), 'observer_step', 'tau_hat')
-    batch = _batch_shape((q, 1), (dq, 1), (tau, 1), (K_I, 2), (dt, 0), (sigma, 1), (tau_hat, 1))
-    l1 = params.length[0]
-    l2 = params.length[1]
-    m1 = params.mass[0]
-    m2 = params.mass[1]
-    m3 = params.mass[2]
-    r1 = params.com[0]
-    r2 = params.com[1]
-    r3 = params.com[2]
-    I1 = params.inertia[0]
-    I2 = params.inertia[1]
-    I3 = params.inertia[2]
+    params = _as_params(params, 'observer_step')
+    batch = _batch_shape('observer_step', ('q', q, 1), ('dq', dq, 1), ('tau', tau, 1), ('K_I', K_I, 2), ('dt', dt, 0), ('sigma', sigma, 1), ('tau_hat', tau_hat, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
     g0 = params.gravity
     q1 = q[..., 0]
     q2 = q[..., 1]

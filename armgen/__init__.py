@@ -1,0 +1,1 @@
+"""Shared plumbing of the armgen toolchain: output folders, input files."""
