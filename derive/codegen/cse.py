@@ -14,7 +14,7 @@ from typing import Sequence
 import sympy as sp
 
 from .dag import rebuild, symbols_in
-from .nan_guard import guard_piecewise
+from .nan_guard import extra_guard_ops, guard_piecewise
 from .spec import FunctionSpec, ModuleSpec
 from .structure import restructure
 from .trig import joint_trig, libm_calls
@@ -53,9 +53,14 @@ class Lowered:
         return self.ops + LIBM_CALL_COST * self.calls
 
 
+def expr_ops(expr) -> int:
+    """sympy count_ops, with each NaN guard counted as the multiplications it prints."""
+    return sp.count_ops(expr) + extra_guard_ops(expr)
+
+
 def count_ops(temps, outputs) -> int:
-    total = sum(sp.count_ops(v) for _, v in temps)
-    return total + sum(sp.count_ops(x) for out in outputs for x in out)
+    total = sum(expr_ops(v) for _, v in temps)
+    return total + sum(expr_ops(x) for out in outputs for x in out)
 
 
 def count_printed_ops(temps, outputs) -> int:

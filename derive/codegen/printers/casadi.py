@@ -41,5 +41,10 @@ class CasadiPrinter(SharedPrinting, PythonCodePrinter):
         rhs = self.parenthesize(expr.rhs, 60)
         return f"({lhs} {expr.rel_op} {rhs})"
 
+    def _print_zero_unless_nan(self, expr):
+        # CasADi folds 0 * x to 0 when it builds the graph: the module's helper
+        # tests finiteness instead (templates/casadi/functions.py.j2).
+        return f"_zero_unless_nan({', '.join(self._print(a) for a in expr.args)})"
+
     def _select(self, cond, then, otherwise):
         return f"casadi.if_else({cond}, {then}, {otherwise})"

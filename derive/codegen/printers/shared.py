@@ -38,4 +38,6 @@ class SharedPrinting:
         return text
 
     def _print_zero_unless_nan(self, expr):
-        return f"{self._literal(0)}*({self._print(expr.args[0])})"
+        # Left to right from the 0: every partial product is +-0 or NaN, never an overflow.
+        factors = [self._print(a) if a.is_Symbol else f"({self._print(a)})" for a in expr.args]
+        return "*".join([self._literal(0)] + factors)

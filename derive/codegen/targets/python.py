@@ -57,7 +57,7 @@ def _docstring(fn: FunctionSpec) -> list[str]:
     lines = ["", "Inputs (a leading batch shape ... broadcasts):"]
     for arg in fn.inputs:
         lines.append(f"    {arg.name} {_shape_doc(arg)}: {arg.doc}")
-    lines.append("    params: robot parameters (default: the robot file's values)")
+    lines.append("    params: a Params (default: the robot file's values); its fields broadcast like the inputs")
     lines.append("Returns" + (" a tuple:" if len(fn.outputs) > 1 else ":"))
     for arg in fn.outputs:
         lines.append(f"    {arg.name} {_shape_doc(arg)}: {arg.doc}")
@@ -67,23 +67,21 @@ def _docstring(fn: FunctionSpec) -> list[str]:
 
 
 def _bindings_body(fn: FunctionSpec, robot: str) -> list[str]:
-    """Broadcast, make contiguous, one C batch call."""
+    """Broadcast, make contiguous, one C batch call (one per state when the parameters vary)."""
     lines = [f"{a.name} = self._contiguous({a.name}, batch, {_shape(a)})" for a in fn.inputs]
-    lines.append("count = int(numpy.prod(batch, dtype=numpy.int64))")
-    call = [f"self._ptr({a.name})" for a in fn.inputs if not a.in_state]
-    call.append("self._params(params)")
+    inputs = [a.name for a in fn.inputs if not a.in_state]
     if fn.uses_state:
         lines.append(f"state = numpy.empty(batch + (2, {fn.outputs[0].shape[0]}), dtype=self.dtype)")
         for i, a in enumerate(a for a in fn.inputs if a.in_state):
             lines.append(f"state[..., {i}, :] = {a.name}")
-        call.append(f'self.ffi.from_buffer("{robot}_observer_state[]", state, require_writable=True)')
+        lines.append(f"self._call(self.lib.{robot}_{fn.name}_batch, batch, {_tuple(inputs)}, params, (state,), True)")
         outputs = [f"state[..., {i}, :]" for i in range(len(fn.outputs))]
     else:
         for a in fn.outputs:
             lines.append(f"{a.name} = numpy.empty(batch + {_shape(a)}, dtype=self.dtype)")
-            call.append(f"self._ptr({a.name})")
         outputs = [a.name for a in fn.outputs]
-    lines.append(f"self.lib.{robot}_{fn.name}_batch(count, {', '.join(call)})")
+        lines.append(f"self._call(self.lib.{robot}_{fn.name}_batch, batch, {_tuple(inputs)}, params, "
+                     f"{_tuple(outputs)}, False)")
     lines.append(f"return {', '.join(outputs)}")
     return lines
 
@@ -93,7 +91,7 @@ def _numpy_body(fn: FunctionSpec, lowered: Lowered, module: ModuleSpec, printer:
     lines = []
     for f in module.params:
         if f.symbol in used:
-            field = f"params.{f.group}" + ("" if f.index is None else f"[{f.index}]")
+            field = f"params.{f.group}" + ("" if f.index is None else f"[..., {f.index}]")
             lines.append(f"{f.symbol.name} = {field}")
     for arg in fn.inputs:
         for i, sym in enumerate(arg.values):
@@ -118,9 +116,11 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
             "signature": _signature(fn),
             "summary": fn.doc,
             "docstring": _docstring(fn),
-            "checks": [f"{arg.name} = _as_input({arg.name}, {_shape(arg)}, {fn.name!r}, {arg.name!r})" for arg in fn.inputs],
+            "checks": [f"{arg.name} = _as_input({arg.name}, {_shape(arg)}, {fn.name!r}, {arg.name!r})" for arg in fn.inputs]
+                      + [f"params = _as_params(params, {fn.name!r})"],
             "warnings": [f"_warn_if_zero({r.arg}, {fn.name!r}, {r.arg!r})" for r in fn.regularisers],
-            "batch": "batch = _batch_shape(" + ", ".join(f"({a.name}, {len(a.shape)})" for a in fn.inputs) + ")",
+            "batch": f"batch = _batch_shape({fn.name!r}, "
+                     + "".join(f"({a.name!r}, {a.name}, {len(a.shape)}), " for a in fn.inputs) + "*_params_batch(params))",
             "body": _numpy_body(fn, with_params, module, printer),
             "returns": ", ".join(arg.name for arg in fn.outputs),
             "bindings_body": _bindings_body(fn, module.robot),
