@@ -1,21 +1,26 @@
 """Robot file: load and validate a planar serial arm description.
 
-The file is YAML (schema in README.md). Values are kept exact: integers,
-decimals and rational strings such as "1/3" become SymPy Rationals, so the
-derivation can fold them without rounding. Every problem is reported as one
-line ``FILE: FIELD: PROBLEM`` through :class:`RobotFileError`.
+The file is YAML (schema in README.md), read by the shared loader
+armgen.yaml_input (size, nesting and alias limits, duplicate keys, YAML 1.2
+numbers). Values are kept exact: integers, decimals (from the text as
+written, so 0.1 is 1/10 and a 20-digit decimal is not rounded through a
+double) and rational strings such as "1/3" become SymPy Rationals, so the
+derivation can fold them without rounding. Every rule is listed in
+docs/input_rules.md; every problem is one line ``FILE: FIELD: PROBLEM``
+through :class:`RobotFileError`.
 """
 from __future__ import annotations
 
 import keyword
-import math
 import re
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 
 import sympy as sp
-import yaml
+
+from armgen.yaml_input import InputFileError, Real, field_name, kind, load_yaml, short_repr
 
 LINK_KEYS = ("length", "mass", "com", "inertia", "damping")
 TOP_KEYS = ("name", "gravity", "links")
@@ -25,46 +30,28 @@ C_KEYWORDS = frozenset(
     "union unsigned void volatile while _Bool _Complex _Imaginary "
     "_Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local".split()
 )
+MAX_NAME = 64
+# The generated Python modules are <name>, <name>_c and <name>_casadi; none may shadow
+# a module the generated code imports (templates/python, templates/casadi), a package
+# the project depends on (pyproject.toml), a standard-library module, or this project's own.
+GENERATED_MODULE_SUFFIXES = ("", "_c", "_casadi")
+IMPORTED_MODULES = frozenset({"numpy", "casadi", "cffi", "pycparser"})
+DEPENDENCY_MODULES = frozenset({"sympy", "scipy", "matplotlib", "jinja2", "yaml", "mpmath", "pytest",
+                                "hypothesis", "pinocchio", "mujoco"})
+PROJECT_PACKAGES = frozenset({"derive", "sim", "firmware", "armgen", "tests", "benchmarks", "generated"})
+# Every non-zero value's magnitude lies in [1e-9, 1e9]: then it, and any product of up
+# to four values (m l^2 g, m l1 l2 ...: 1e-36 .. 1e36), is a normal number in float
+# (FLT_MIN 1.2e-38, FLT_MAX 3.4e38) as well as in double. docs/input_rules.md says
+# what this does not cover (the float build's forward dynamics squares M's entries).
+MAGNITUDE = (Fraction(1, 10**9), Fraction(10**9))
+MAX_DIGITS = 1000              # significant digits of one decimal (exact, but bounded work)
 _C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-_NUMBER_STRING = re.compile(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?(\s*/\s*\d+(\.\d*)?([eE][-+]?\d+)?)?\s*\Z")
+_DECIMAL = re.compile(r"\s*([-+]?)(\d*)(?:\.(\d*))?(?:[eE]([-+]?\d+))?\s*\Z", re.ASCII)
+_RATIO = re.compile(r"\s*([^/]*?)\s*/\s*([^/]*?)\s*\Z")
 
 
-class _DuplicateKey(Exception):
-    def __init__(self, key, mark):
-        self.key, self.mark = key, mark
-
-
-def _construct_unique_mapping(loader, node, deep=False):
-    """A mapping constructor that rejects a key given twice: plain YAML keeps
-    the last value silently, which would hide an edit to the wrong line."""
-    seen = set()
-    for key_node, _ in node.value:
-        if key_node.tag == "tag:yaml.org,2002:merge":
-            continue
-        key = loader.construct_object(key_node, deep=deep)
-        try:
-            duplicate = key in seen
-        except TypeError:           # unhashable key: SafeLoader reports it below
-            continue
-        if duplicate:
-            raise _DuplicateKey(key, key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    pass
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
-
-
-class RobotFileError(ValueError):
+class RobotFileError(InputFileError):
     """A robot file is malformed; the message is one line naming file and field."""
-
-    def __init__(self, path, field: str, problem: str):
-        self.path, self.field, self.problem = str(path), field, problem
-        super().__init__(f"{path}: {field}: {problem}")
 
 
 @dataclass(frozen=True)
@@ -88,46 +75,92 @@ class Robot:
         return len(self.links)
 
 
-def _exact(path, field: str, value) -> sp.Rational:
-    """Turn a YAML scalar into an exact Rational, or raise naming the field."""
+def _decimal(path, field: str, text: str, shown: str) -> Fraction:
+    """The exact value of a decimal text such as "-1.25e-3", with bounded work."""
+    m = _DECIMAL.match(text)
+    if not m or not (m.group(2) or m.group(3)):
+        raise RobotFileError(path, field, f"expected a number or a ratio such as \"1/3\", got {shown}")
+    sign, whole, frac, exp = m.group(1), m.group(2), m.group(3) or "", m.group(4) or "0"
+    digits = (whole + frac).lstrip("0")
+    if not digits:
+        return Fraction(0)
+    if len(digits) > MAX_DIGITS:
+        raise RobotFileError(path, field, f"{shown} has {len(digits)} significant digits; at most {MAX_DIGITS}")
+    # About 10^order; |exponent| of 7 digits or more is never converted (it is far beyond every range).
+    order = (10**7 if not exp.startswith("-") else -10**7) if len(exp.lstrip("+-")) > 6 else \
+        int(exp) - len(frac) + len(digits) - 1
+    if order > 400 or order < -400:      # beyond double's range either way: no need to hold it exactly
+        value = Fraction(10**401) if order > 0 else Fraction(1, 10**401)
+    else:
+        value = Fraction(int(digits)) * Fraction(10) ** (int(exp) - len(frac))
+    return -value if sign == "-" else value
+
+
+def _exact(path, field: str, value) -> Fraction:
+    """Turn a YAML value into an exact Fraction in range, or raise naming the field."""
+    shown = short_repr(value)
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise RobotFileError(path, field, f"expected a number, got {type(value).__name__} {value!r}")
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise RobotFileError(path, field, f"must be finite, got {value!r}")
-        # repr() is the shortest decimal that round-trips, so 0.1 stays 1/10.
-        return sp.Rational(Fraction(repr(value)))
-    if isinstance(value, int):
-        return sp.Integer(value)
-    if not _NUMBER_STRING.match(value):
-        raise RobotFileError(path, field, f"expected a number or a ratio such as \"1/3\", got {value!r}")
-    num, _, den = value.partition("/")
-    den_value = Fraction(den.strip()) if den else Fraction(1)
-    if den_value == 0:
-        raise RobotFileError(path, field, f"division by zero in {value!r}")
-    return sp.Rational(Fraction(num.strip()) / den_value)
+        raise RobotFileError(path, field, f"expected a number, got {kind(value)} {shown}")
+    if isinstance(value, Real):             # read from a file: exact from the text as written
+        if value.text.lstrip("+-").lower() in (".inf", ".nan"):
+            raise RobotFileError(path, field, f"must be finite, got {shown}")
+        exact = _decimal(path, field, value.text, shown)
+    elif isinstance(value, float):          # given from Python: its shortest round-tripping decimal
+        if value != value or value in (float("inf"), float("-inf")):
+            raise RobotFileError(path, field, f"must be finite, got {shown}")
+        exact = Fraction(repr(value))
+    elif isinstance(value, int):
+        exact = Fraction(value)
+    elif _RATIO.match(value):
+        ratio = _RATIO.match(value)
+        num = _decimal(path, field, ratio.group(1), shown)
+        den = _decimal(path, field, ratio.group(2), shown)
+        if den == 0:
+            raise RobotFileError(path, field, f"division by zero in {shown}")
+        exact = num / den
+    else:
+        exact = _decimal(path, field, value, shown)
+    _check_magnitude(path, field, exact, shown)
+    return exact
+
+
+def _check_magnitude(path, field: str, value: Fraction, shown: str) -> None:
+    """Non-zero values lie in [1e-9, 1e9]: finite and normal in double and in float, with room for products."""
+    size = abs(value)
+    if size == 0 or MAGNITUDE[0] <= size <= MAGNITUDE[1]:
+        return
+    if size > 10**308:
+        why = "it is not finite in double or float (it overflows to inf)"
+    elif size < Fraction(1, 10**308):
+        why = "it underflows to 0 in double and float, against the field's rule"
+    elif size > Fraction(34, 10) * 10**38:
+        why = "it overflows the float build (FLT_MAX 3.4e38)"
+    elif size < Fraction(12, 10) * Fraction(1, 10**38):
+        why = "it is not a normal float (FLT_MIN 1.2e-38)"
+    else:
+        why = "out of range"
+    raise RobotFileError(path, field, f"{shown}: {why}; a non-zero value must have a magnitude in [1e-9, 1e9], so "
+                                      "that it and products of up to four values (m l^2 g) stay normal numbers in "
+                                      "the float build (FLT_MIN 1.2e-38, FLT_MAX 3.4e38)")
 
 
 def _check_keys(path, where: str, mapping: dict, keys: tuple[str, ...]) -> None:
     for key in mapping:
         if key not in keys:
-            raise RobotFileError(path, f"{where}{key}", f"unknown key (expected one of {', '.join(keys)})")
+            raise RobotFileError(path, f"{where}{field_name(key)}", f"unknown key (expected one of {', '.join(keys)})")
     for key in keys:
         if key not in mapping:
             raise RobotFileError(path, f"{where}{key}", "missing")
 
 
-def parse_robot(data, path="<memory>") -> Robot:
-    """Validate an already-parsed YAML document and build a Robot."""
-    if data is None:
-        raise RobotFileError(path, "<file>", "empty file")
-    if not isinstance(data, dict):
-        raise RobotFileError(path, "<file>", f"expected a mapping at top level, got {type(data).__name__}")
-    _check_keys(path, "", data, TOP_KEYS)
-
-    name = data["name"]
-    if not isinstance(name, str) or not _C_IDENTIFIER.match(name):
-        raise RobotFileError(path, "name", f"must be a valid C identifier, got {name!r}")
+def _check_name(path, name) -> str:
+    if not isinstance(name, str):
+        raise RobotFileError(path, "name", f"must be a valid C identifier, got {kind(name)} {short_repr(name)}")
+    if len(name) > MAX_NAME:
+        raise RobotFileError(path, "name", f"{short_repr(name)} is longer than {MAX_NAME} characters (it prefixes "
+                                           "every generated C identifier and names the generated modules)")
+    if not _C_IDENTIFIER.match(name):
+        raise RobotFileError(path, "name", f"must be a valid C identifier, got {short_repr(name)}")
     if name.startswith("_"):
         # The name prefixes every generated C identifier and, upper-cased, every
         # macro; a leading underscore makes them reserved identifiers (C11 7.1.3).
@@ -136,53 +169,72 @@ def parse_robot(data, path="<memory>") -> Robot:
         raise RobotFileError(path, "name", f"{name!r} is a C keyword")
     if keyword.iskeyword(name):
         raise RobotFileError(path, "name", f"{name!r} is a Python keyword (the name is also the generated module's)")
+    for module in (name + suffix for suffix in GENERATED_MODULE_SUFFIXES):
+        owner = ("a standard-library module" if module in sys.stdlib_module_names else
+                 "a module the generated code imports" if module in IMPORTED_MODULES else
+                 "a package this project depends on" if module in DEPENDENCY_MODULES else
+                 "one of this project's packages" if module in PROJECT_PACKAGES else None)
+        if owner:
+            raise RobotFileError(path, "name", f"the generated module {module!r} would shadow {module!r}, {owner}; "
+                                               "choose another name")
+    return name
+
+
+def _singular_link(path, i: int, n: int) -> None:
+    """A link whose com is on its joint and whose inertia is 0 gives joint i+1 none of its own mass to move."""
+    what = (f"links[{i}]", f"com 0 and inertia 0 put all of link {i + 1}'s mass on joint {i + 1}'s axis with no "
+            f"rotational inertia, so a torque at joint {i + 1} moves none of this link's mass")
+    if i == n - 1:
+        raise RobotFileError(path, what[0], what[1] + f": the last row of M(q) is zero and M(q) is singular at "
+                                                      "every configuration (give com > 0 or inertia > 0)")
+    raise RobotFileError(path, what[0], what[1] + ": M(q) is then invertible only through the links beyond it and "
+                                                  "is singular where they cannot make up for it (e.g. point-mass "
+                                                  "links with the arm stretched); give com > 0 or inertia > 0")
+
+
+def parse_robot(data, path="<memory>") -> Robot:
+    """Validate an already-parsed YAML document and build a Robot."""
+    if data is None:
+        raise RobotFileError(path, "<file>", "empty file")
+    if not isinstance(data, dict):
+        raise RobotFileError(path, "<file>", f"expected a mapping at top level, got {kind(data)}")
+    _check_keys(path, "", data, TOP_KEYS)
+    name = _check_name(path, data["name"])
 
     gravity = _exact(path, "gravity", data["gravity"])
     if gravity < 0:
-        raise RobotFileError(path, "gravity", f"must be >= 0 (it acts along -y), got {gravity}")
+        raise RobotFileError(path, "gravity", f"must be >= 0 (it acts along -y), got {short_repr(data['gravity'])}")
 
     links = data["links"]
     if not isinstance(links, list):
-        raise RobotFileError(path, "links", f"expected a list of links, got {type(links).__name__}")
+        raise RobotFileError(path, "links", f"expected a list of links, got {kind(links)}")
     if len(links) < 2:
         raise RobotFileError(path, "links", f"need at least 2 links, got {len(links)}")
     parsed = []
     for i, link in enumerate(links):
         where = f"links[{i}]"
         if not isinstance(link, dict):
-            raise RobotFileError(path, where, f"expected a mapping, got {type(link).__name__}")
+            raise RobotFileError(path, where, f"expected a mapping, got {kind(link)}")
         _check_keys(path, where + ".", link, LINK_KEYS)
         v = {k: _exact(path, f"{where}.{k}", link[k]) for k in LINK_KEYS}
+        got = {k: short_repr(link[k]) for k in LINK_KEYS}
         if v["length"] <= 0:
-            raise RobotFileError(path, f"{where}.length", f"must be > 0, got {v['length']}")
+            raise RobotFileError(path, f"{where}.length", f"must be > 0, got {got['length']}")
         if v["mass"] <= 0:
-            raise RobotFileError(path, f"{where}.mass", f"must be > 0, got {v['mass']}")
+            raise RobotFileError(path, f"{where}.mass", f"must be > 0, got {got['mass']}")
         if v["inertia"] < 0:
-            raise RobotFileError(path, f"{where}.inertia", f"must be >= 0, got {v['inertia']}")
+            raise RobotFileError(path, f"{where}.inertia", f"must be >= 0, got {got['inertia']}")
         if not 0 <= v["com"] <= v["length"]:
-            raise RobotFileError(path, f"{where}.com", f"must lie in [0, length={v['length']}], got {v['com']}")
+            raise RobotFileError(path, f"{where}.com", f"must lie in [0, length={got['length']}], got {got['com']}")
         if v["damping"] < 0:
-            raise RobotFileError(path, f"{where}.damping", f"must be >= 0, got {v['damping']}")
-        parsed.append(Link(**v))
-    return Robot(name=name, gravity=gravity, links=tuple(parsed), source=str(path))
+            raise RobotFileError(path, f"{where}.damping", f"must be >= 0, got {got['damping']}")
+        if v["com"] == 0 and v["inertia"] == 0:
+            _singular_link(path, i, len(links))
+        parsed.append(Link(**{k: sp.Rational(x.numerator, x.denominator) for k, x in v.items()}))
+    return Robot(name=name, gravity=sp.Rational(gravity.numerator, gravity.denominator), links=tuple(parsed),
+                 source=str(path))
 
 
 def load_robot(path) -> Robot:
     """Read and validate a robot file. Raises RobotFileError with one line."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RobotFileError(path, "<file>", f"cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise RobotFileError(path, "<file>", f"not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-    except _DuplicateKey as exc:
-        raise RobotFileError(path, str(exc.key), f"duplicate key at line {exc.mark.line + 1}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise RobotFileError(path, "<file>", f"invalid YAML{where}: {problem}") from None
-    return parse_robot(data, path)
+    return parse_robot(load_yaml(path, RobotFileError), Path(path))

@@ -31,8 +31,20 @@ RECORD_FIELDS = {
 }
 
 
+# sim_run's status codes (sim/csrc/sim_loop.h, enum sim_status).
+SIM_NONFINITE_TORQUE, SIM_NONFINITE_STATE, SIM_NONFINITE_INPUT = 2, 3, 4
+
+
 class SimulationError(RuntimeError):
-    """The C loop refused the input or the run went non-finite; one line."""
+    """The C loop refused the input or the run went non-finite; one line.
+
+    From run(): `status` is sim_run's code, `rows` the rows recorded before the
+    failure and `record` the arrays holding them (for a diagnosis), else None.
+    """
+
+    def __init__(self, message: str, status: int | None = None, rows: int = 0, record=None):
+        super().__init__(message)
+        self.status, self.rows, self.record = status, rows, record
 
 
 def _cdef_text() -> str:
@@ -119,7 +131,7 @@ def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | No
     status = native.lib.sim_run(cfg, buf(q0), buf(dq0), rec, rows, message, 512)
     t1 = time.perf_counter()
     if status != 0:
-        raise SimulationError(ffi.string(message).decode())
+        raise SimulationError(ffi.string(message).decode(), status, int(rows[0]), record)
     if native.lib.sim_outputs(cfg, rows[0], rec) != 0:
         raise SimulationError("sim_outputs: a record array is missing")
     if timings is not None:

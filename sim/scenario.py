@@ -7,25 +7,38 @@ fields a run uses are needed: a free fall is ``robot``, ``duration``, ``dt``,
 :class:`ScenarioError`; validation never touches the generated code, so a bad
 file is rejected before anything runs or is written.
 
-Gains are given as a scalar (k I), a list (diagonal) or a list of rows (full
-matrix). Design-time values that need the model (K_d from the square-root
+The file is read by the shared loader armgen.yaml_input (the robot file's
+limits and YAML 1.2 numbers: ``dt: 1e-3`` is a number); docs/input_rules.md
+lists every rule. Gains are given as a scalar (k I), a list (diagonal) or a
+list of rows (full matrix). Design-time values that need the model (K_d from the square-root
 design, x_d = FK(q_d)) stay symbolic here as :class:`DampingDesign` or
 ``x_d=None`` with ``q_d`` set, and are resolved by ``sim.gains``.
 """
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from armgen.yaml_input import InputFileError, field_name, kind, load_yaml, short_repr
 from derive.robot import Robot, RobotFileError, load_robot
 
 DEFAULT_DT = 1e-3
 DEFAULT_OUTPUT_EVERY = 1e-2
 MAX_STEPS = 5_000_000          # 5e6 steps x ~40 doubles of record = 1.6 GB: the practical ceiling
+# The step: at least 1 ns (a subnormal dt such as 5e-324 carries one bit and makes
+# duration / dt overflow), at most 1 s (a step longer than any motion of an arm).
+DT_RANGE = (1e-9, 1.0)
+# Angles (q0, q_d, rad) and speeds (dq0, rad/s) within 1e3: there doubles are spaced
+# 1.1e-13, so a step dt dq still moves the joint (at q = 1e300 nothing does: a
+# silently frozen joint), and 1e3 rad/s (~10^4 rpm) is beyond any arm. A noise
+# channel's standard deviation sqrt(power / sample_time) obeys the same bound.
+MAX_ANGLE = 1e3
+MAX_SPEED = 1e3
+MAX_PATH = 4096                # PATH_MAX on Linux
 
 # Controller name -> (required keys, optional keys). Names are the generated functions.
 CONTROLLERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -50,12 +63,8 @@ TOP_KEYS = ("task", "title", "robot", "duration", "dt", "q0", "q0_deg", "dq0", "
             "report")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputFileError):
     """A scenario file is malformed; the message is one line naming file and field."""
-
-    def __init__(self, path, field_name: str, problem: str):
-        self.path, self.field, self.problem = str(path), field_name, problem
-        super().__init__(f"{path}: {field_name}: {problem}")
 
 
 @dataclass(frozen=True)
@@ -145,31 +154,43 @@ class _Reader:
 
     def mapping(self, where: str, value, keys: tuple[str, ...]) -> dict:
         if not isinstance(value, dict):
-            self.fail(where, f"expected a mapping, got {_kind(value)}")
+            self.fail(where or "<file>", f"expected a mapping, got {_kind(value)}")
         prefix = f"{where}." if where else ""
         for key in value:
             if key not in keys:
-                self.fail(f"{prefix}{key}", f"unknown key (expected one of {', '.join(keys)})")
+                self.fail(f"{prefix}{field_name(key)}", f"unknown key (expected one of {', '.join(keys)})")
         return value
 
-    def number(self, where: str, value, *, minimum=None, positive=False) -> float:
+    def number(self, where: str, value, *, minimum=None, positive=False, maximum=None, why="") -> float:
+        """A finite double; `why` explains the bounds in the message."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(where, f"expected a number, got {_kind(value)} {value!r}")
+            self.fail(where, f"expected a number, got {_kind(value)} {short_repr(value)}")
+        # An int beyond the double range (10**400) would raise OverflowError in float().
+        if isinstance(value, int) and abs(value) > sys.float_info.max:
+            self.fail(where, f"must be finite in double, got {short_repr(value)}")
         x = float(value)
         if not math.isfinite(x):
-            self.fail(where, f"must be finite, got {value!r}")
+            self.fail(where, f"must be finite, got {short_repr(value)}")
         if positive and x <= 0:
-            self.fail(where, f"must be > 0, got {value!r}")
+            self.fail(where, f"must be > 0, got {short_repr(value)}")
         if minimum is not None and x < minimum:
-            self.fail(where, f"must be >= {minimum}, got {value!r}")
+            self.fail(where, f"must be >= {minimum:g}{why}, got {short_repr(value)}")
+        if maximum is not None and x > maximum:
+            self.fail(where, f"must be <= {maximum:g}{why}, got {short_repr(value)}")
         return x
 
-    def vector(self, where: str, value, n: int, *, minimum=None) -> np.ndarray:
+    def vector(self, where: str, value, n: int, *, minimum=None, bound=None, why="") -> np.ndarray:
+        """n finite numbers; with `bound`, each of magnitude <= bound."""
         if not isinstance(value, list):
             self.fail(where, f"expected a list of {n} numbers, got {_kind(value)}")
         if len(value) != n:
             self.fail(where, f"expected {n} numbers, got {len(value)}")
-        return np.array([self.number(f"{where}[{i}]", v, minimum=minimum) for i, v in enumerate(value)])
+        out = np.array([self.number(f"{where}[{i}]", v, minimum=minimum) for i, v in enumerate(value)])
+        if bound is not None:
+            for i, x in enumerate(out):
+                if abs(x) > bound:
+                    self.fail(f"{where}[{i}]", f"|{short_repr(value[i])}| exceeds {why}")
+        return out
 
     def gain(self, where: str, value, n: int) -> np.ndarray:
         """Scalar -> k I, list of n -> diag, list of n rows of n -> full; positive semidefinite."""
@@ -182,31 +203,45 @@ class _Reader:
         else:
             mat = self.number(where, value) * np.eye(n)
         sym = (mat + mat.T) / 2
-        if np.min(np.linalg.eigvalsh(sym)) < -1e-12 * max(1.0, np.max(np.abs(sym))):
+        scale = float(np.max(np.abs(sym)))
+        if not math.isfinite(scale) or scale > 1e150:
+            # Beyond it the eigenvalues (and J^T K J in the law) overflow double.
+            self.fail(where, f"entries of magnitude up to {scale:g} are beyond 1e150, where the law's products "
+                             "overflow double")
+        if np.min(np.linalg.eigvalsh(sym)) < -1e-12 * max(1.0, scale):
             self.fail(where, "must be positive semidefinite (a gain that pumps energy in)")
         return mat
 
-    def angles(self, data: dict, where: str, key: str, n: int, required: bool, default=None):
-        """`key` in radians or `key_deg` in degrees, exactly one of them."""
+    def angles(self, data: dict, where: str, key: str, n: int, required: bool, default=None, bound=MAX_ANGLE,
+               unit="rad"):
+        """`key` in radians or `key_deg` in degrees, exactly one of them; |value| <= bound (in rad or rad/s)."""
         rad, deg = key in data, f"{key}_deg" in data
         prefix = f"{where}." if where else ""
         if rad and deg:
             self.fail(f"{prefix}{key}", f"give {key} (rad) or {key}_deg (degrees), not both")
+        why = (f"{bound:g} {unit} ({math.degrees(bound):.0f} degrees{'/s' if unit != 'rad' else ''}): beyond it "
+               + ("a step dt dq no longer moves the joint in double and sin/cos lose their meaning" if unit == "rad"
+                  else "a step turns a joint by radians, which the integration cannot resolve"))
         if rad:
-            return self.vector(f"{prefix}{key}", data[key], n)
+            return self.vector(f"{prefix}{key}", data[key], n, bound=bound, why=why)
         if deg:
-            return np.radians(self.vector(f"{prefix}{key}_deg", data[f"{key}_deg"], n))
+            return np.radians(self.vector(f"{prefix}{key}_deg", data[f"{key}_deg"], n,
+                                          bound=math.degrees(bound), why=why))
         if required:
             self.fail(f"{prefix}{key}_deg", f"missing (give {key}_deg in degrees or {key} in radians)")
         return default
 
 
 def _kind(value) -> str:
-    return "nothing" if value is None else type(value).__name__
+    return kind(value)
 
 
 def _steps(r: _Reader, where: str, span: float, dt: float, what: str) -> int:
-    k = round(span / dt)
+    ratio = span / dt
+    if not math.isfinite(ratio) or ratio > MAX_STEPS:
+        r.fail(where, f"{span:g} s is {ratio:g} steps of dt={dt:g}, more than the limit of {MAX_STEPS} "
+                      "(raise dt or shorten the span)")
+    k = round(ratio)
     if k < 1 or abs(k * dt - span) > 1e-9 * max(span, dt):
         r.fail(where, f"must be a whole number of steps dt={dt:g}, got {span:g} ({span / dt:g} steps) {what}")
     return k
@@ -218,8 +253,8 @@ def _controller(r: _Reader, raw, n: int) -> Controller:
     if not isinstance(raw, dict):
         r.fail("controller", f"expected a mapping with a 'type', got {_kind(raw)}")
     ctype = raw.get("type")
-    if ctype not in CONTROLLERS:
-        r.fail("controller.type", f"expected one of {', '.join(CONTROLLERS)}, got {ctype!r}")
+    if not isinstance(ctype, str) or ctype not in CONTROLLERS:
+        r.fail("controller.type", f"expected one of {', '.join(CONTROLLERS)}, got {short_repr(ctype)}")
     required, optional = CONTROLLERS[ctype]
     targets: tuple[str, ...] = ()
     if ctype in JOINT_TARGET_CONTROLLERS:
@@ -261,7 +296,7 @@ def _damping(r: _Reader, raw, n: int):
     if isinstance(raw, dict):
         r.mapping("controller.K_d", raw, ("design", "zeta"))
         if raw.get("design") not in DAMPING_DESIGNS:
-            r.fail("controller.K_d.design", f"expected one of {', '.join(DAMPING_DESIGNS)}, got {raw.get('design')!r}")
+            r.fail("controller.K_d.design", f"expected one of {', '.join(DAMPING_DESIGNS)}, got {short_repr(raw.get('design'))}")
         if "zeta" not in raw:
             r.fail("controller.K_d.zeta", "missing (the damping factor of the design)")
         return DampingDesign(raw["design"], r.number("controller.K_d.zeta", raw["zeta"], positive=True))
@@ -290,7 +325,7 @@ def _noise(r: _Reader, raw, n: int, dt: float) -> Noise | None:
     r.mapping("noise", raw, ("seed", "q", "dq"))
     seed = raw.get("seed")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        r.fail("noise.seed", f"expected a non-negative integer (runs are seeded), got {seed!r}")
+        r.fail("noise.seed", f"expected a non-negative integer (runs are seeded), got {short_repr(seed)}")
     channels = {}
     for key in ("q", "dq"):
         if key not in raw:
@@ -306,6 +341,11 @@ def _noise(r: _Reader, raw, n: int, dt: float) -> Noise | None:
                  else np.full(n, r.number(f"{where}.power", power, minimum=0.0)))
         ts = r.number(f"{where}.sample_time", ch["sample_time"], positive=True)
         _steps(r, f"{where}.sample_time", ts, dt, "(noise is held over whole steps)")
+        std = float(np.sqrt(np.max(power) / ts))
+        bound = MAX_ANGLE if key == "q" else MAX_SPEED
+        if std > bound:
+            r.fail(f"{where}.power", f"gives a standard deviation sqrt(power / sample_time) = {std:g}, beyond "
+                                     f"{bound:g} {'rad' if key == 'q' else 'rad/s'} (the bound of the state itself)")
         channels[key] = NoiseChannel(power=power, sample_time=ts)
     if channels["q"] is None and channels["dq"] is None:
         r.fail("noise", "needs q and/or dq")
@@ -323,7 +363,13 @@ def parse_scenario(data, path) -> Scenario:
         r.fail("robot", "missing (path of the robot file, relative to this scenario)")
     if not isinstance(data["robot"], str) or not data["robot"]:
         r.fail("robot", f"expected a file path, got {_kind(data['robot'])}")
-    robot_path = (path.parent / data["robot"]).resolve()
+    if len(data["robot"]) > MAX_PATH or "\0" in data["robot"]:
+        r.fail("robot", f"not a usable file path (longer than {MAX_PATH} characters or holding a NUL): "
+                        f"{short_repr(data['robot'])}")
+    try:
+        robot_path = (path.parent / data["robot"]).resolve()
+    except (OSError, RuntimeError, ValueError) as exc:     # e.g. a symlink loop
+        r.fail("robot", f"cannot resolve {short_repr(data['robot'])}: {exc}")
     try:
         robot = load_robot(robot_path)
     except RobotFileError as exc:
@@ -332,7 +378,7 @@ def parse_scenario(data, path) -> Scenario:
 
     task = data.get("task")
     if task is not None and (isinstance(task, bool) or not isinstance(task, int) or task < 1):
-        r.fail("task", f"expected a positive task number, got {task!r}")
+        r.fail("task", f"expected a positive task number, got {short_repr(task)}")
     title = data.get("title", "")
     if not isinstance(title, str):
         r.fail("title", f"expected text, got {_kind(title)}")
@@ -340,11 +386,12 @@ def parse_scenario(data, path) -> Scenario:
         r.fail("duration", "missing (seconds of simulated time)")
     duration = r.number("duration", data["duration"], positive=True)
     dt = r.number("dt", data.get("dt", DEFAULT_DT), positive=True)
+    if not DT_RANGE[0] <= dt <= DT_RANGE[1]:
+        r.fail("dt", f"must lie in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s (below 1 ns, e.g. a subnormal, the step "
+                     f"count overflows and t = k dt loses its digits), got {short_repr(data.get('dt'))}")
     n_steps = _steps(r, "duration", duration, dt, "")
-    if n_steps > MAX_STEPS:
-        r.fail("duration", f"{n_steps} steps exceed the limit of {MAX_STEPS} (raise dt or shorten the run)")
     q0 = r.angles(data, "", "q0", n, required=True)
-    dq0 = r.angles(data, "", "dq0", n, required=False, default=np.zeros(n))
+    dq0 = r.angles(data, "", "dq0", n, required=False, default=np.zeros(n), bound=MAX_SPEED, unit="rad/s")
     damping = (r.vector("joint_damping", data["joint_damping"], n, minimum=0.0) if "joint_damping" in data
                else np.array([float(link.damping) for link in robot.links]))
     controller = _controller(r, data.get("controller"), n)
@@ -360,8 +407,8 @@ def parse_scenario(data, path) -> Scenario:
     output_every = r.number("output_every", data.get("output_every", max(DEFAULT_OUTPUT_EVERY, dt)), positive=True)
     stride = _steps(r, "output_every", output_every, dt, "(rows are taken every k steps)")
     figures = data.get("figures", [])
-    if not isinstance(figures, list) or any(f not in FIGURE_PANELS for f in figures):
-        r.fail("figures", f"expected a list of panels from {', '.join(FIGURE_PANELS)}, got {figures!r}")
+    if not isinstance(figures, list) or any(not isinstance(f, str) or f not in FIGURE_PANELS for f in figures):
+        r.fail("figures", f"expected a list of panels from {', '.join(FIGURE_PANELS)}, got {short_repr(figures)}")
     report = data.get("report", {})
     if not isinstance(report, dict):
         r.fail("report", f"expected a mapping (figure, claim, stated), got {_kind(report)}")
@@ -378,16 +425,4 @@ def parse_scenario(data, path) -> Scenario:
 
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file. Raises ScenarioError with one line."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(path, "<file>", f"cannot read: {exc.strerror or exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(path, "<file>", f"invalid YAML{where}: {problem}") from None
-    return parse_scenario(data, path)
+    return parse_scenario(load_yaml(path, ScenarioError), path)

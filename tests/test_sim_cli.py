@@ -10,11 +10,10 @@ import numpy as np
 import pytest
 import yaml
 
-from sim.native import SimulationError
 from sim.report import make_report
 from sim.scenario import load_scenario
 from sim.trajectory import read_csv
-from sim_helpers import ROOT, SCENARIOS, inline_scenario, run, scenario_data
+from sim_helpers import ROOT, SCENARIOS, run, scenario_data
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -57,8 +56,7 @@ def test_run_prints_one_summary_line(cli_run):
     assert len(lines) == 1 and lines[0].startswith("task10_observer_wall: 10000 steps in"), proc.stdout
 
 
-def test_a_diverging_run_reports_one_line_and_writes_nothing(tmp_path):
-    data = scenario_data("task05_pd_overdamped") | {"dt": 0.001}
+def _run_cli(tmp_path, data):
     bad = tmp_path / "diverges.yaml"
     data["robot"] = str(ROOT / "robots" / "planar3.yaml")
     bad.write_text(yaml.safe_dump(data), encoding="utf-8")
@@ -66,9 +64,25 @@ def test_a_diverging_run_reports_one_line_and_writes_nothing(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "sim", "run", str(bad), "--out", str(out)], cwd=ROOT,
                           capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 2, proc.returncode
-    assert proc.stderr.strip().startswith(f"error: {bad}: t=0.0") and "non-finite" in proc.stderr, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert not out.exists(), "output written for a failed run"
+    return bad, proc.stderr.strip()
+
+
+def test_a_run_beyond_the_sampled_damping_limit_is_refused_before_it_starts(tmp_path):
+    """Task 5's K_d = 180 at dt = 1 ms breaks dt lambda(M^-1 K_d) < 2: one line naming K_d, nothing run."""
+    bad, err = _run_cli(tmp_path, scenario_data("task05_pd_overdamped") | {"dt": 0.001})
+    assert err.startswith(f"error: {bad}: controller.K_d: breaks the sampled damping limit"), err
+
+
+def test_a_diverging_run_names_the_gain_that_broke_it_in_one_line(tmp_path):
+    """A stiff joint spring (K_p = 1e6, dt omega ~ 9) passes the damping pre-check and diverges in
+    the loop: one line naming K_p and the quantity that diverged, nothing written."""
+    data = {"duration": 2, "dt": 0.001, "q0_deg": [0, 0, 0],
+            "controller": {"type": "joint_pd", "q_d_deg": [90, 0, 0], "K_p": 1e6, "K_d": 1}}
+    bad, err = _run_cli(tmp_path, data)
+    assert err.startswith(f"error: {bad}: controller.K_p: the state became non-finite"), err
+    assert "diverged first" in err and "held spring" in err, err
 
 
 @pytest.fixture(scope="module")
@@ -113,17 +127,27 @@ def test_report_prints_progress_per_task(small_report):
     assert any(line.startswith("task 10: ") for line in lines), lines
 
 
-def test_a_failing_report_leaves_the_previous_report_untouched(small_report):
+def test_a_failing_report_leaves_the_previous_report_untouched(small_report, monkeypatch):
+    """A run that fails while writing (its runs' CSVs and figures already staged, the page failing) leaves
+    every file of the previous report (bytes and mtime) and no stage folder; fails if the folder is
+    replaced, or files are moved in before the whole report is written."""
+    import sim.report
+
     out, _, _ = small_report
-    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
-    data = scenario_data("task05_pd_overdamped") | {"dt": 0.001}
-    diverging = inline_scenario(data, "task05_pd_overdamped")
-    with pytest.raises(SimulationError):
-        make_report(out, [load_scenario(SCENARIOS / "task04_gravity_compensation.yaml"), diverging],
+
+    def files():
+        return {str(p.relative_to(out)): (p.read_bytes(), p.stat().st_mtime_ns)
+                for p in sorted(out.rglob("*")) if p.is_file()}
+    before = files()
+
+    def broken_page(summary):
+        raise RuntimeError("the page failed after the runs' files were written")
+    monkeypatch.setattr(sim.report, "render_html", broken_page)
+    with pytest.raises(RuntimeError, match="page failed"):
+        make_report(out, [load_scenario(SCENARIOS / "task04_gravity_compensation.yaml")],
                     log=lambda _: None, workers=1)
-    after = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
-    assert after == before, "the previous report changed"
-    leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(".report")]
+    assert files() == before, "the previous report changed"
+    leftovers = [p.name for p in (out / ".armgen").iterdir() if p.name.startswith("stage-")]
     assert not leftovers, f"staging directories left behind: {leftovers}"
 
 

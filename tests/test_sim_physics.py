@@ -16,6 +16,7 @@ from sim import native
 from sim.model import generated_model
 from sim.native import SimulationError
 from sim.run import loop_config
+from sim.scenario import ScenarioError
 from sim_helpers import (ARM3, SCENARIOS, energy_functions, free_motion, numpy_module, reference_free_motion,
                          reference_zoh, run, run_inline, worst)
 
@@ -148,6 +149,9 @@ def test_exact_projector_at_a_singular_start_fails_with_one_line_not_garbage():
     assert "\n" not in str(err.value)
 
 
-def test_a_step_too_large_for_the_gains_is_reported_with_its_time():
-    with pytest.raises(SimulationError, match=r"task05_pd_overdamped\.yaml: t=0\.0\d+ s: the state became non-finite"):
+def test_a_step_too_large_for_the_gains_is_refused_before_the_run_naming_the_gain():
+    """K_d = 180 I at dt = 1 ms breaks the sampled damping limit (dt lambda_max(M^-1 K_d) = 9.4 >= 2):
+    refused before the loop runs, naming K_d (tests/test_input_rules.py proves the limit)."""
+    with pytest.raises(ScenarioError, match=r"task05_pd_overdamped\.yaml: controller\.K_d: breaks the sampled damping "
+                                            r"limit at q0: dt \* lambda_max\(M\^-1 K_d\) = 9\.\d+"):
         run("task05_pd_overdamped", dt=0.001)
