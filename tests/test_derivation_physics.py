@@ -206,7 +206,8 @@ def test_forward_dynamics_solves_the_equation_of_motion(path):
 @ARMS
 def test_energy_rate_equals_joint_power(path):
     """d/dt (T + V) = dq^T tau along q'' = forward_dynamics: E by central differences
-    along (dq, ddq), from the energies (not from M)."""
+    along (dq, ddq), from the energies (not from M). V and the dynamics change together
+    (g = dV/dq), so V's sign and zero are pinned by the next test."""
     a = arm(path)
     energy = a.expr_fn(a.model["kinetic_energy"] + a.model["potential_energy"], "q", "dq")
     fd = a.fn("forward_dynamics", "q", "dq", "tau")
@@ -216,6 +217,39 @@ def test_energy_rate_equals_joint_power(path):
         ddq = fd(q, dq, tau)
         rate = (energy(q + h * dq, dq + h * ddq) - energy(q - h * dq, dq - h * ddq)) / (2 * h)
         assert_close("dE/dt - dq.tau", rate, dq @ tau, atol=1e-6, rtol=1e-7, where=at(q, dq))
+
+
+def _com_heights(robot, q: np.ndarray) -> np.ndarray:
+    """y of each link's centre of mass, written out by hand (not derive's kinematics)."""
+    theta = np.cumsum(q)
+    lengths = np.array([float(link.length) for link in robot.links])
+    coms = np.array([float(link.com) for link in robot.links])
+    joint_y = np.concatenate([[0.0], np.cumsum(lengths * np.sin(theta))[:-1]])
+    return joint_y + coms * np.sin(theta)
+
+
+@ARMS
+def test_potential_energy_is_the_weight_times_the_com_heights(path):
+    """V(q) = sum_i m_i g0 y_ci (gravity along -y, zero at the base height), fixed by physical facts
+    a flipped or shifted V fails: hanging straight down it is -g0 sum_i m_i (l_1 + .. + l_i-1 + c_i),
+    the lowest of all sampled q; turning the hanging arm's last joint by 180 deg lifts only that
+    link's centre of mass, by 2 c_n, so V rises by m_n g0 2 c_n; and V equals the hand-written
+    com-height sum at random states."""
+    a = arm(path)
+    r, n, pot = a.robot, a.n, a.expr_fn(a.model["potential_energy"], "q")
+    g0 = float(r.gravity)
+    masses = np.array([float(link.mass) for link in r.links])
+    down = np.concatenate([[-np.pi / 2], np.zeros(n - 1)])
+    depth = np.cumsum([float(link.length) for link in r.links]) - [float(link.length - link.com) for link in r.links]
+    assert_close("V(hanging)", pot(down), -g0 * masses @ depth, atol=1e-12, rtol=1e-14)
+    lifted = down.copy()
+    lifted[-1] = np.pi
+    lift = 2 * float(r.links[-1].com)
+    assert_close("V(last link turned up) - V(hanging)", pot(lifted) - pot(down), masses[-1] * g0 * lift,
+                 atol=1e-12, rtol=1e-12)
+    for q, _ in random_states(n, seed=24):
+        assert pot(q) > pot(down), f"V{at(q)} = {pot(q):.6f} is not above V(hanging) = {pot(down):.6f}"
+        assert_close("V", pot(q), g0 * masses @ _com_heights(r, q), atol=1e-12, rtol=1e-13, where=at(q))
 
 
 @ARMS
