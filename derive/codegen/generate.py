@@ -44,9 +44,13 @@ def generate(robot: Robot, out: Path | OutputFolder, log=None, force: bool = Fal
     stage("cse", t0)
     t0 = time.perf_counter()
     env = render.environment()
+    # The bindings declare the C target's structs and prototypes: its context, computed once, feeds both.
+    c_context = c_target.context(module, lowered)
+    contexts = ((c_target, c_context),
+                (python_target, python_target.context(module, lowered, c_context)),
+                (casadi_target, casadi_target.context(module, lowered)))
     with folder.transaction() as staged:
-        for target in (c_target, python_target, casadi_target):
-            ctx = target.context(module, lowered)
+        for target, ctx in contexts:
             for template, name in target.TEMPLATES:
                 staged.write_text(name.format(robot=module.robot), render.render(env, template, ctx))
         stage("render", t0)

@@ -106,7 +106,10 @@ def _numpy_body(fn: FunctionSpec, lowered: Lowered, module: ModuleSpec, printer:
     return lines
 
 
-def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> dict:
+def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]], c_context: dict) -> dict:
+    """Template context of both modules. ``c_context`` is the C target's context for the same
+    module: the bindings' cffi declarations are its printed structs and prototypes, taken as
+    they are rather than printed (and the C bodies lowered) a second time."""
     printer = NumpyPrinter()
     functions = []
     for fn in module.functions:
@@ -133,8 +136,6 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
             gravity = real_literal(f.value)
         else:
             params[f.group].append(real_literal(f.value))
-    from . import c as c_target
-    c_ctx = c_target.context(module, lowered)
     return {
         "robot": module.robot,
         "source": module.source,
@@ -143,8 +144,8 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
                           + [f"gravity={gravity}"],
         "param_groups": [group for group, _ in module.param_groups],
         "functions": functions,
-        "cdef_params": c_ctx["param_fields"],
-        "cdef_state": c_ctx["state_fields"],
-        "cdef_functions": [f["prototype"] + ";" for f in c_ctx["functions"]]
-                          + [f["batch_prototype"] + ";" for f in c_ctx["functions"]],
+        "cdef_params": c_context["param_fields"],
+        "cdef_state": c_context["state_fields"],
+        "cdef_functions": [f["prototype"] + ";" for f in c_context["functions"]]
+                          + [f["batch_prototype"] + ";" for f in c_context["functions"]],
     }
