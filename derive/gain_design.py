@@ -34,7 +34,7 @@ def damping_symmetric_design(m0: np.ndarray, k_p: np.ndarray, zeta: float) -> np
     coordinates z = M0^1/2 q every mode has damping ratio exactly zeta. The
     principal root gives sqrt(M0^-1 K_p) = M0^-1/2 S M0^1/2, so this is the
     same matrix as the report's design, computed without a non-symmetric root
-    (the tests show the two agree, which refutes SPEC erratum 7 as stated)."""
+    (the tests show the two agree, which refutes docs/errata.md erratum 7, SPEC.md's claim)."""
     m_half, m_neg_half = _spd_power(m0, 0.5), _spd_power(m0, -0.5)
     inner = _spd_power(m_neg_half @ k_p @ m_neg_half, 0.5)
     return 2.0 * zeta * m_half @ inner @ m_half

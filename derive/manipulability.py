@@ -1,6 +1,6 @@
 """Manipulability of the translational task and the singularity-avoidance law.
 
-Two measures, kept apart because the report mixes them (SPEC erratum 4):
+Two measures, kept apart because the report mixes them (docs/errata.md erratum 4):
 - exact: m(q) = sqrt(det(J J^T)) for the 2 x n translational Jacobian, with
   det(J J^T) written as the Cauchy-Binet sum of squared 2 x 2 minors, which is
   non-negative in floating point too;
@@ -9,7 +9,7 @@ Two measures, kept apart because the report mixes them (SPEC erratum 4):
 The avoidance torque is tau = -dU/dq of U = 1/2 k_s / (m^2 + eps), active
 while m < m_threshold. For eps = 0 this is the report's U = 1/2 k_s p^2 with
 p = 1/m. Regularising m^2 (>= 0 for every q) rather than sin^3 q2 keeps the
-torque finite for both signs of sin q2 (SPEC erratum 5).
+torque finite for both signs of sin q2 (docs/errata.md erratum 5).
 """
 from __future__ import annotations
 

@@ -8,7 +8,9 @@
 
 CODEGEN_OUT := generated
 CODEGEN_STAMP := build/codegen.stamp
-CODEGEN_SOURCES := $(shell find derive templates -type f \( -name '*.py' -o -name '*.j2' \) 2>/dev/null | sort) $(ROBOT)
+# The code templates only (templates/firmware and templates/sim belong to those tools); armgen/ holds the
+# robot loader, the template environment and the output writer the generator runs.
+CODEGEN_SOURCES := $(shell find derive armgen templates/c templates/python templates/casadi -type f \( -name '*.py' -o -name '*.j2' \) 2>/dev/null | sort) $(ROBOT)
 # The robot's C name, read from the file's top-level "name:" key (quotes stripped).
 CODEGEN_ROBOT := $(shell sed -n 's/^name:[[:space:]]*["'\'']\{0,1\}\([A-Za-z_][A-Za-z0-9_]*\).*/\1/p' $(ROBOT) | head -n1)
 CODEGEN_SEEDS := 0 1 4242

@@ -68,7 +68,7 @@ $(FW_TRAJECTORY): $(FW_SCENARIO) build/sim/libsim_$(FW_ROBOT).so $(wildcard sim/
 	@mkdir -p $(dir $@)
 	$(PY) -m sim run $(FW_SCENARIO) --out $(dir $@)
 
-$(FW_RECORDING): $(FW_TRAJECTORY) $(FW_SCENARIO) $(FW_SRC)/record_inputs.py
+$(FW_RECORDING): $(FW_TRAJECTORY) $(FW_SCENARIO) $(FW_SRC)/record_inputs.py $(wildcard templates/firmware/*.j2)
 	$(PY) -m firmware.record_inputs --scenario $(FW_SCENARIO) --trajectory $(FW_TRAJECTORY) \
 	    --out $(dir $@) --max-steps $(FW_MAX_STEPS)
 

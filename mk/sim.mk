@@ -40,7 +40,7 @@ SIM_CFLAGS = $(if $(filter 1,$(SIM_NATIVE)),-std=c11 -O3 -march=native -ffp-cont
 # object, so SIM_NATIVE=0 (or back) rebuilds the library.
 SIM_FLAGS_STAMP := $(SIM_BUILD)/cflags
 SIM_LIBS := $(foreach r,$(SIM_ROBOTS),$(SIM_BUILD)/libsim_$(r).so)
-SIM_PY := $(shell find sim -name '*.py' -not -path '*/__pycache__/*')
+SIM_PY := $(shell find sim armgen -name '*.py' -not -path '*/__pycache__/*')
 SIM_SCENARIOS := $(wildcard sim/scenarios/*.yaml)
 
 .PHONY: sim-lib report sim-bench sim-clean sim-flags-changed
@@ -107,7 +107,7 @@ $(SIM_BUILD)/libsim_%.so: $(SIM_BUILD)/%/sim_loop.o $(SIM_BUILD)/%/model.o $(SIM
 	$(SIM_CC) -shared -o $@.tmp $^ -lm && mv -f $@.tmp $@
 
 # The main job's report: every scenario, figures, summary.json, index.html.
-report/index.html: $(SIM_LIBS) $(SIM_PY) $(SIM_SCENARIOS) $(wildcard robots/*.yaml) $(VENV_STAMP)
+report/index.html: $(SIM_LIBS) $(SIM_PY) $(SIM_SCENARIOS) $(wildcard templates/sim/*.j2) $(wildcard robots/*.yaml) $(VENV_STAMP)
 	$(PY) -m sim report --out report
 
 report: report/index.html

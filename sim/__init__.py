@@ -8,5 +8,6 @@ run.py        one scenario -> one C call -> a Trajectory
 trajectory.py arrays of a run and their CSV form
 analysis.py   key numbers of a run (step response, contact, observer, nullspace)
 verdicts.py   per task: our numbers, the report's, and a verdict
-plots.py      figures; report.py the whole report; mujoco_model.py the oracle
+plots.py      figures; report.py the whole report
+(the MuJoCo oracle of the tests is tests/mujoco_oracle.py)
 """

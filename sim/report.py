@@ -7,7 +7,6 @@ previous report untouched and nothing else in the folder is ever touched.
 """
 from __future__ import annotations
 
-import html
 import json
 import multiprocessing
 import time
@@ -15,6 +14,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from armgen.output import OutputFolder
+from armgen.templates import render
 
 from . import verdicts
 from .model import generated_model
@@ -84,38 +84,8 @@ def _fmt(v) -> str:
 
 
 def render_html(summary: dict) -> str:
-    e = html.escape
-    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>Simulation vs report</title><style>",
-             "body{font-family:sans-serif;max-width:1300px;margin:auto;padding:1em}"
-             ".run{display:flex;gap:1.5em;align-items:flex-start;border-top:1px solid #ccc;padding:1em 0}"
-             ".run img{width:640px;flex:none}.side{flex:1}"
-             "blockquote{background:#f5f5f0;margin:0;padding:.5em 1em;border-left:4px solid #bba}"
-             "table{border-collapse:collapse;font-size:90%;margin:.5em 0}td,th{border:1px solid #ccc;padding:3px 6px;"
-             "vertical-align:top}.matches{color:#070}.differs{color:#a40}</style></head><body>",
-             "<h1>The report's tasks on the generated code</h1>",
-             f"<p>{summary['matches']} tasks match the report, {summary['differs']} differ (reasons given). "
-             "Each figure is our run; the report's claim for it is beside it.</p>"]
-    for task in summary["tasks"]:
-        v = task["verdict"]
-        parts.append(f"<h2 id='task{task['task']}'>Task {task['task']}: <span class='{v}'>{v}</span></h2>")
-        parts.append("<table><tr><th>check</th><th>ours</th><th>report</th><th>verdict</th><th>reason</th></tr>")
-        for c in task["checks"]:
-            parts.append(f"<tr><td>{e(c['what'])}</td><td>{e(_fmt(c['ours']))}</td><td>{e(_fmt(c['report']))}</td>"
-                         f"<td class='{c['verdict']}'>{c['verdict']}</td><td>{e(c['reason'])}</td></tr>")
-        parts.append("</table>")
-        for name in task.get("figures", []):
-            parts.append(f"<p><img src='{e(name)}' alt='{e(name)}'></p>")
-        for run in task["runs"]:
-            parts.append(f"<div class='run'><img src='{e(run['scenario'])}/figure.png' alt='{e(run['scenario'])}'>"
-                         f"<div class='side'><h3>{e(run['title'] or run['scenario'])}</h3>"
-                         f"<p><b>Report (Figure {e(str(run['report_figure']))}):</b></p>"
-                         f"<blockquote>{e(run['claim'] or '')}</blockquote>"
-                         f"<p><b>Stated:</b> {e(_fmt(run['stated']))}</p>"
-                         f"<p>Scenario <code>{e(run['scenario'])}.yaml</code>, {run['steps']} steps of "
-                         f"{run['dt']:g} s in {run['loop_seconds']:.3g} s (C loop); "
-                         f"<a href='{e(run['scenario'])}/trajectory.csv'>trajectory.csv</a></p></div></div>")
-    parts.append("</body></html>\n")
-    return "\n".join(parts)
+    """index.html from templates/sim/index.html.j2 (every value escaped)."""
+    return render("sim/index.html.j2", autoescape=True, summary=summary, fmt=_fmt)
 
 
 def make_report(out, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS,

@@ -10,9 +10,11 @@ file is rejected before anything runs or is written.
 The file is read by the shared loader armgen.yaml_input (the robot file's
 limits and YAML 1.2 numbers: ``dt: 1e-3`` is a number); docs/input_rules.md
 lists every rule. Gains are given as a scalar (k I), a list (diagonal) or a
-list of rows (full matrix). Design-time values that need the model (K_d from the square-root
-design, x_d = FK(q_d)) stay symbolic here as :class:`DampingDesign` or
-``x_d=None`` with ``q_d`` set, and are resolved by ``sim.gains``.
+list of rows (full matrix). A controller's ``eps`` and ``lam`` default to the
+generated functions' defaults (derive/codegen/spec.py). Design-time values that
+need the model (K_d from the square-root design, x_d = FK(q_d)) stay symbolic
+here as :class:`DampingDesign` or ``x_d=None`` with ``q_d`` set, and are
+resolved by ``sim.gains``.
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from armgen.yaml_input import InputFileError, field_name, kind, load_yaml, short_repr
+from derive.codegen.spec import EPS_AVOIDANCE_DEFAULT, LAM_DEFAULT
 from derive.robot import Robot, RobotFileError, load_robot
 
 DEFAULT_DT = 1e-3
@@ -86,8 +89,8 @@ class Controller:
     D_null: np.ndarray | None = None
     k_s: float = 0.0
     m_threshold: float = 0.0
-    eps: float = 1e-6
-    lam: float = 0.0
+    eps: float = EPS_AVOIDANCE_DEFAULT     # the generated laws' defaults (derive/codegen/spec.py), not copies
+    lam: float = LAM_DEFAULT
     friction: np.ndarray | None = None     # operational_space_control's b (None: the plant's joint damping)
 
 
@@ -285,7 +288,7 @@ def _controller(r: _Reader, raw, n: int) -> Controller:
                     kw[key] = r.number(f"controller.{key}", raw[key], minimum=0.0)
             if kw.get("k_s", 0.0) > 0 and kw.get("m_threshold", 0.0) <= 0:
                 r.fail("controller.m_threshold", "must be > 0 when k_s > 0 (the avoidance is active below it)")
-            if kw.get("k_s", 0.0) > 0 and kw.get("eps", 1e-6) <= 0:
+            if kw.get("k_s", 0.0) > 0 and kw.get("eps", EPS_AVOIDANCE_DEFAULT) <= 0:
                 r.fail("controller.eps", "must be > 0 when k_s > 0 (it keeps the torque finite at m = 0)")
         if "friction" in raw:
             kw["friction"] = r.vector("controller.friction", raw["friction"], n, minimum=0.0)

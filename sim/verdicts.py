@@ -199,7 +199,7 @@ def task_7(runs, ctx):
         reasons = "; ".join(f"entry ({i + 1},{j + 1}): report {table[i, j]:.2f}, model {r.gains.K_d[i, j]:.4f}"
                             for i, j in bad)
         out.append(_check(f"zeta = {st['zeta']}: K_d table (2 decimals)", r.gains.K_d, table, not bad,
-                          reasons + " (SPEC erratum 1: a typo; the zeta = 0.2 and 1.8 tables scale to 3.82)"))
+                          reasons + " (docs/errata.md erratum 1: a typo; the zeta = 0.2 and 1.8 tables scale to 3.82)"))
     metric = lambda r: analysis.joint_step_response(r.trajectory, r.scenario.q0, r.gains.q_d)  # noqa: E731
     out += _classify(runs, metric, {"oscillatory": ("underdamped",), "over": ("overdamped",)})
     return out
@@ -238,7 +238,7 @@ def task_8(runs, ctx):
                f"(= l1 l2 sin q2, q2 = {np.degrees(np.arcsin(np.clip(printed_det / l1l2, -1, 1))):.1f} deg or its "
                f"supplement) and TCP {np.round(printed_tcp, 4).tolist()}")
         if abs(printed_det - stated_det) > 5e-4:
-            why += f"; its stated det {stated_det} does not match its own matrix (SPEC erratum 2)"
+            why += f"; its stated det {stated_det} does not match its own matrix (docs/errata.md erratum 2)"
         if np.linalg.norm(r.gains.x_d) < reach:
             why += ": the same TCP, another point of the redundant arm's self-motion manifold"
         else:

@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import codegen_helpers as h  # noqa: E402
+from armgen.modules import import_generated  # noqa: E402
 
 PAGE = mmap.PAGESIZE
 _libc = ctypes.CDLL(None, use_errno=True)
@@ -73,7 +74,7 @@ def bindings_robot(bindings) -> str:
 
 def main(lib_path: str, robot_file: str, generated: str, mode: str) -> int:
     module = h.module_spec(Path(robot_file))
-    bindings = h.import_file(Path(generated) / "python" / f"{module.robot}_c.py", "_probe_bindings").load(lib_path)
+    bindings = import_generated(Path(generated) / "python" / f"{module.robot}_c.py", "_probe_bindings").load(lib_path)
     chunk = h.batch_chunk(Path(generated) / "c" / f"{module.robot}_batch.c", module.robot)
     counts = (0, 1, 3, chunk - 1, chunk, chunk + 1, 2 * chunk + 5)
     guards = GuardedArrays()

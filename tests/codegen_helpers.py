@@ -21,6 +21,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from armgen.modules import import_generated
 from derive import derive_model, load_robot
 from derive.codegen.spec import FunctionSpec, ModuleSpec, build_spec
 
@@ -470,15 +471,6 @@ def as_float32(inputs: dict) -> dict:
     return {k: v.astype(np.float32).astype(np.float64) for k, v in inputs.items()}
 
 
-def import_file(path: Path, name: str):
-    """Import a generated Python module from its file (no sys.path changes)."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def env_without_hashseed(seed: int) -> dict:
     env = dict(os.environ)
     env["PYTHONHASHSEED"] = str(seed)
@@ -534,8 +526,8 @@ class TargetSet:
         build_dir.mkdir(parents=True, exist_ok=True)
         compile_all(jobs)
         self.builds = {t: load_build(self.module, c_dir, libs[t], *BUILDS[t]) for t in BUILDS}
-        self.numpy = import_file(out_dir / "python" / f"{robot}.py", f"_gen_{robot}_numpy")
-        bindings = import_file(out_dir / "python" / f"{robot}_c.py", f"_gen_{robot}_bindings")
+        self.numpy = import_generated(out_dir / "python" / f"{robot}.py", f"_gen_{robot}_numpy")
+        bindings = import_generated(out_dir / "python" / f"{robot}_c.py", f"_gen_{robot}_bindings")
         self.bindings_module = bindings
         self.bindings = bindings.load(libs["c_double"])
         self.casadi_dir = out_dir / "casadi" / robot

@@ -8,7 +8,6 @@ configuration once however many tests look at it.
 from __future__ import annotations
 
 import copy
-import importlib.util
 import json
 from functools import lru_cache
 from pathlib import Path
@@ -17,6 +16,7 @@ import numpy as np
 import sympy as sp
 import yaml
 
+from armgen.modules import import_generated
 from derive import derive_model
 from sim.run import simulate
 from sim.scenario import parse_scenario
@@ -29,10 +29,7 @@ ARM3 = ROOT / "robots" / "planar3.yaml"
 @lru_cache(maxsize=None)
 def numpy_module():
     """The generated numpy module generated/python/arm3.py: a code path separate from the C the loop runs."""
-    spec = importlib.util.spec_from_file_location("generated_arm3_numpy", ROOT / "generated" / "python" / "arm3.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return import_generated(ROOT / "generated" / "python" / "arm3.py", "generated_arm3_numpy")
 
 
 @lru_cache(maxsize=None)
@@ -108,7 +105,7 @@ def mujoco_free_motion(robot, q0, dq0, joint_damping, duration: float, dt: float
     import mujoco
     from mujoco import rollout
 
-    from sim.mujoco_model import mjcf
+    from mujoco_oracle import mjcf
 
     model = mujoco.MjModel.from_xml_string(mjcf(robot, joint_damping, dt))
     data = mujoco.MjData(model)

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import codegen_helpers as h
+from armgen.modules import import_generated
 
 MODULE = h.module_spec(h.ARM3)
 N = MODULE.n
@@ -31,8 +32,8 @@ def modules():
     library = h.ROOT / "build" / "c" / "libarm3.so"
     if not library.exists():
         pytest.fail(f"{library} missing: build it with `make bindings`")
-    numpy_module = h.import_file(h.GENERATED / "python" / "arm3.py", "_parity_numpy")
-    bindings = h.import_file(h.GENERATED / "python" / "arm3_c.py", "_parity_bindings")
+    numpy_module = import_generated(h.GENERATED / "python" / "arm3.py", "_parity_numpy")
+    bindings = import_generated(h.GENERATED / "python" / "arm3_c.py", "_parity_bindings")
     return Modules(numpy_module, bindings)
 
 

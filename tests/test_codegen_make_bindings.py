@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import codegen_helpers as h
+from armgen.modules import import_generated
 
 ROBOT = "arm3"
 C_DIR = h.GENERATED / "c"
@@ -44,7 +45,7 @@ def libraries(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def make_bindings(libraries):
-    return h.import_file(h.GENERATED / "python" / f"{ROBOT}_c.py", "_make_bindings_arm3").load(libraries["make"])
+    return import_generated(h.GENERATED / "python" / f"{ROBOT}_c.py", "_make_bindings_arm3").load(libraries["make"])
 
 
 @pytest.fixture(scope="module")

@@ -211,7 +211,7 @@ def _design_states(count, seed):
 def test_erratum_7_literal_sqrt_design_is_symmetric_for_every_spd_kp():
     """2 zeta M sqrt(M^-1 K_p) (principal root, scipy.linalg.sqrtm of the non-symmetric
     product) is symmetric to 1e-10 for random SPD K_p and equals
-    2 zeta M^1/2 (M^-1/2 K_p M^-1/2)^1/2 M^1/2. SPEC erratum 7 does not hold."""
+    2 zeta M^1/2 (M^-1/2 K_p M^-1/2)^1/2 M^1/2: the claim of docs/errata.md erratum 7 does not hold."""
     for q, m0, k_p, zeta in _design_states(N_STATES, 71):
         k_d = damping_sqrt_design(m0, k_p, zeta)
         scale = np.max(np.abs(k_d))
@@ -378,3 +378,31 @@ def test_every_erratum_in_the_doc_has_a_test():
     sources = "".join(p.read_text() for p in Path(__file__).parent.glob("test_*.py"))
     missing = [n for n in sorted(numbers) if not re.search(rf"def test_erratum_{n}_", sources)]
     assert not missing, f"errata without a test_erratum_<n>_ test: {missing}"
+
+
+# Files that still cite the numbering of SPEC.md, a file the repository does not hold, and why.
+# Each must still hold such a citation (a fixed file leaves this list, or the test fails).
+SPEC_CITATIONS_PENDING: dict[str, str] = {}
+CITING = ("armgen", "benchmarks", "derive", "docs", "firmware", "robots", "sim", "templates", "tests")
+CITED = re.compile(r"\berrat(?:um|a) (\d+(?:(?:, | and | ?[-–] ?)\d+)*)", re.I)
+
+
+def test_every_erratum_citation_names_an_entry_of_docs_errata_md():
+    """Each "erratum N" / "errata N and M" in the hand-written code and docs is an entry of docs/errata.md,
+    and none cites SPEC.md's numbering outside SPEC_CITATIONS_PENDING; fails naming the file and the citation."""
+    doc = (ROOT / "docs" / "errata.md").read_text(encoding="utf-8")
+    numbers = {int(n) for n in re.findall(r"^## (\d+)\.", doc, flags=re.M)}
+    files = [ROOT / "README.md"] + [p for top in CITING for p in sorted((ROOT / top).rglob("*"))
+                                    if p.suffix in (".py", ".md", ".yaml", ".j2", ".c", ".h") and p.is_file()]
+    unknown, spec = [], set()
+    for path in files:
+        rel = path.relative_to(ROOT).as_posix()
+        text = path.read_text(encoding="utf-8")
+        unknown += [f"{rel}: {m.group(0)}" for m in CITED.finditer(text)
+                    if not set(map(int, re.findall(r"\d+", m.group(1)))) <= numbers]
+        if rel != "docs/errata.md" and re.search(r"SPEC(?:\.md)?,? errat", text):
+            spec.add(rel)
+    assert not unknown, f"citations of errata docs/errata.md does not hold: {unknown}"
+    assert spec == set(SPEC_CITATIONS_PENDING), \
+        f"cite 'docs/errata.md erratum N' instead: {sorted(spec - set(SPEC_CITATIONS_PENDING))}; " \
+        f"no longer citing SPEC (drop from SPEC_CITATIONS_PENDING): {sorted(set(SPEC_CITATIONS_PENDING) - spec)}"

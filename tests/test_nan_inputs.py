@@ -29,6 +29,7 @@ import pytest
 import sympy as sp
 
 import codegen_helpers as h
+from armgen.modules import import_generated
 from derive.codegen.sincos_inputs import sincos_functions
 
 GENERATED = h.GENERATED
@@ -207,8 +208,8 @@ class Targets:
         stale = [p.name for p in (GENERATED / "c").glob("*.[ch]") if p.stat().st_mtime > LIBRARY.stat().st_mtime]
         if stale:
             pytest.fail(f"{LIBRARY} is older than generated/c ({', '.join(stale)}): run `make bindings`")
-        self.numpy = h.import_file(GENERATED / "python" / f"{robot}.py", "_nan_numpy")
-        bindings = h.import_file(GENERATED / "python" / f"{robot}_c.py", "_nan_bindings")
+        self.numpy = import_generated(GENERATED / "python" / f"{robot}.py", "_nan_numpy")
+        bindings = import_generated(GENERATED / "python" / f"{robot}_c.py", "_nan_bindings")
         self.bindings = bindings.load(LIBRARY)
         float_library = h.make_bindings_library(GENERATED / "c", h.ARM3, "float")
         self.bindings_float = bindings.load(float_library, "float")

@@ -1,6 +1,7 @@
 """Command line and outputs: `python -m sim run` and `python -m sim report`."""
 from __future__ import annotations
 
+import html
 import json
 import os
 import subprocess
@@ -117,7 +118,23 @@ def test_report_page_shows_each_runs_figure_beside_the_reports_claim(small_repor
         assert (out / name / "figure.png").read_bytes()[:8] == PNG_MAGIC
         assert (out / name / "trajectory.csv").exists()
     claim = load_scenario(SCENARIOS / "task10_observer_wall.yaml").report["claim"]
-    assert claim.replace('"', "&quot;")[:60] in page, "the report's claim is not on the page"
+    assert claim[:60] in html.unescape(page), "the report's claim is not on the page"
+
+
+def test_report_page_shows_markup_in_the_data_as_text(small_report):
+    """A claim, a check and a scenario name holding markup and quotes appear as text: the page has no tag
+    or attribute from the data; fails when the page's template stops escaping (autoescape off)."""
+    from sim.report import render_html
+
+    _, summary, _ = small_report
+    hostile = "<script>alert('x')</script> \"q\" & <blink>"
+    summary = json.loads(json.dumps(summary))
+    task = summary["tasks"][0]
+    task["checks"][0]["what"] = task["runs"][0]["claim"] = hostile
+    task["runs"][0]["scenario"] = "a' onerror='x"
+    page = render_html(summary)
+    assert "<script>" not in page and "<blink>" not in page and "onerror='x" not in page
+    assert page.count(hostile) == 0 and html.unescape(page).count(hostile) == 2
 
 
 def test_report_prints_progress_per_task(small_report):

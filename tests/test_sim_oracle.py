@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from derive import load_robot
-from sim.mujoco_model import mjcf
+from mujoco_oracle import mjcf
 from sim_helpers import ARM3, free_motion, mujoco_free_motion, run_inline, worst
 
 

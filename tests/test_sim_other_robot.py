@@ -21,10 +21,10 @@ import pytest
 
 from sim import native
 from sim.gains import resolve
-from sim.mujoco_model import mjcf
 from sim.noise import measurement_noise
 from sim.run import loop_config
 import sim_helpers
+from mujoco_oracle import mjcf
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOT_FILE = "robots/planar4.yaml"

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from sim.__main__ import main
-from sim.scenario import ScenarioError, load_scenario, parse_scenario
+from sim.scenario import CONTROLLERS, ScenarioError, load_scenario, parse_scenario
 from sim_helpers import SCENARIOS, scenario_data
 
 # Task 16: the report's law (dynamic projector, static projector, none) + operational space (with, without).
@@ -175,3 +175,34 @@ def test_scenarios_hold_the_reports_numbers():
                     for k in ("underdamped", "overdamped", "well_damped"))
     assert gains5 == [(50, 180), (100, 5), (150, 100)], gains5
     assert Path(SCENARIOS / "task08_impedance_unreachable.yaml").exists()
+
+
+def test_cartesian_laws_default_eps_and_lam_to_the_generated_functions_defaults():
+    """A complete_control / operational_space_control scenario without eps and lam runs with the defaults
+    of the generated numpy functions' signatures (the code the C loop is printed beside), and an explicit
+    lam: 0 stays 0; fails when the simulator keeps its own copy of a default (it was lam = 0 before)."""
+    import inspect
+
+    from sim_helpers import numpy_module
+
+    arm = numpy_module()
+    for law in ("complete_control", "complete_control_static", "complete_control_report", "operational_space_control"):
+        want = {name: p.default for name, p in inspect.signature(getattr(arm, law)).parameters.items()
+                if name in ("eps", "lam")}
+        data = {**BASE, "controller": {"type": law, "x_d": [-0.5, 0.5], "K": 40, "D": 50, "D_null": 5}}
+        c = parse_scenario(copy.deepcopy(data), SCENARIOS / "defaults.yaml").controller
+        assert want["lam"] > 0 and c.lam == want["lam"], (law, c.lam, want)
+        if "eps" in want:
+            assert c.eps == want["eps"], (law, c.eps, want)
+        data["controller"]["lam"] = 0
+        assert parse_scenario(data, SCENARIOS / "defaults.yaml").controller.lam == 0.0, law
+
+
+def test_every_shipped_scenario_of_a_damped_law_states_its_lam():
+    """Each shipped scenario whose law takes lam writes it out, so the report's numbers never follow a
+    change of the generated default; fails naming a file that relies on the default."""
+    firmware = SCENARIOS.parents[1] / "firmware" / "scenarios"
+    for path in sorted(SCENARIOS.glob("*.yaml")) + sorted(firmware.glob("*.yaml")):
+        controller = yaml.safe_load(path.read_text(encoding="utf-8")).get("controller") or {}
+        if "lam" in (CONTROLLERS.get(controller.get("type"), ((), ()))[1]):
+            assert "lam" in controller, f"{path.name}: {controller.get('type')} without an explicit lam"

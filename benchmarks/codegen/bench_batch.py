@@ -13,8 +13,8 @@ second of each, and the median (min-max) of the per-repeat ratios.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -22,14 +22,11 @@ import numpy as np
 import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from armgen.modules import import_generated  # noqa: E402
+
 STEADY_CALLS = 3
-
-
-def load(path: Path, name: str):
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def planar_model(p) -> pin.Model:
@@ -57,8 +54,8 @@ def simd_build(path: Path) -> bool:
 
 
 def main(batch: int = 20000, repeats: int = 7, library: Path | None = None) -> None:
-    numpy_mod = load(ROOT / "generated" / "python" / "arm3.py", "arm3_numpy")
-    bindings = load(ROOT / "generated" / "python" / "arm3_c.py", "arm3_bindings")
+    numpy_mod = import_generated(ROOT / "generated" / "python" / "arm3.py", "arm3_numpy")
+    bindings = import_generated(ROOT / "generated" / "python" / "arm3_c.py", "arm3_bindings")
     library = Path(library) if library is not None else bindings.DEFAULT_LIBRARY
     lib = bindings.load(library)
     model = planar_model(numpy_mod.DEFAULT_PARAMS)

@@ -9,7 +9,7 @@ controller and observer once, the generated forward dynamics four times
 through the *_sc entry points: libm sincos of the three joints every 8
 steps, Taylor-shifted to the RK4 stage angles and the steps in between, and
 the folded build (the robot file's parameters compiled in). MuJoCo:
-mujoco.rollout over the MJCF of the same robot file (sim/mujoco_model.py),
+mujoco.rollout over the MJCF of the same robot file (tests/mujoco_oracle.py),
 RK4, same dt and joint damping, passive (no controller, no observer).
 Both write their states into arrays touched beforehand, so first-touch page
 faults are in neither number. Prints medians and ratios; asserts nothing.
@@ -26,15 +26,16 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))          # the MuJoCo oracle lives with the tests
 
 import mujoco  # noqa: E402
 import yaml  # noqa: E402
 from mujoco import rollout  # noqa: E402
+from mujoco_oracle import mjcf  # noqa: E402
 
 from sim import native  # noqa: E402
 from sim.gains import resolve  # noqa: E402
 from sim.model import generated_model  # noqa: E402
-from sim.mujoco_model import mjcf  # noqa: E402
 from sim.noise import measurement_noise  # noqa: E402
 from sim.run import loop_config  # noqa: E402
 from sim.scenario import parse_scenario  # noqa: E402

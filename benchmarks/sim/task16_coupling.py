@@ -24,7 +24,7 @@ without D_null (and when), the final TCP error and when the self-motion settles.
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -32,20 +32,17 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from armgen.modules import import_generated  # noqa: E402
+
 DEG = np.pi / 180
 Q0, Q_D = np.array([90.0, -45.0, 35.0]) * DEG, np.array([-120.0, 45.0, -110.0]) * DEG
 K, D, D_NULL, FRICTION = 15.0 * np.eye(2), 4.0 * np.eye(2), 5.0 * np.eye(3), 1.0 * np.eye(3)
 DURATION, SLOW_MOVE_S = 10.0, 4.0
 
 
-def _arm():
-    spec = importlib.util.spec_from_file_location("arm3_numpy", ROOT / "generated" / "python" / "arm3.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-ARM = _arm()
+ARM = import_generated(ROOT / "generated" / "python" / "arm3.py", "arm3_numpy")
 X0, X_D = ARM.fk(Q0)[:2], ARM.fk(Q_D)[:2]
 
 

@@ -5,22 +5,11 @@ transaction that touches only the files the robot's manifest names).
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import jinja2
 
-TEMPLATE_ROOT = Path(__file__).resolve().parents[2] / "templates"
+from armgen.templates import TEMPLATE_ROOT, environment
 
-
-def environment(root: Path = TEMPLATE_ROOT) -> jinja2.Environment:
-    return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(root)),
-        undefined=jinja2.StrictUndefined,
-        trim_blocks=True,
-        lstrip_blocks=True,
-        keep_trailing_newline=True,
-        autoescape=False,
-    )
+__all__ = ["TEMPLATE_ROOT", "environment", "render"]
 
 
 def render(env: jinja2.Environment, template: str, context: dict) -> str:

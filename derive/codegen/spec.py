@@ -191,7 +191,7 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     eps_grad_reg = Regulariser("eps", EPS_GRADIENT_DEFAULT,
                                "differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0")
     eps_avoid_reg = Regulariser("eps", EPS_AVOIDANCE_DEFAULT,
-                                "divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)")
+                                "divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)")
 
     f = []
 
@@ -231,7 +231,7 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     add("manipulability", "Exact manipulability sqrt(det(Jt Jt^T)) of the 2 x n translational Jacobian (Cauchy-Binet).",
         [q], [_scalar("m", "manipulability (m^2)", e["manipulability"])])
     if n == 3:
-        add("manipulability_report", "The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4).",
+        add("manipulability_report", "The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4).",
             [q], [_scalar("m", "manipulability (m^2)", e["manipulability_report"])])
     add("manipulability_gradient", "Gradient d/dq sqrt(m^2 + eps^2) of the exact manipulability.", [q, eps_grad],
         [_vec("grad", "gradient (m^2/rad)", e["manipulability_gradient"])], [eps_grad_reg])

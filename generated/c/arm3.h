@@ -243,7 +243,7 @@ void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const ar
 void arm3_manipulability(const arm3_real q[3], const arm3_params *p, arm3_real m[1]);
 
 /*
- * arm3_manipulability_report: The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4).
+ * arm3_manipulability_report: The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4).
  *
  * in    q[3]: joint angles (rad)
  *           [0] q1  [1] q2  [2] q3
@@ -460,7 +460,7 @@ void arm3_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], 
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * ops: 62 with parameters from p, 57 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 62 / 53 counting each literal once, as printed
  * trig: 2 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
  */
@@ -477,7 +477,7 @@ void arm3_singularity_avoidance(const arm3_real q[3], arm3_real k_s, arm3_real m
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * ops: 21 with parameters from p, 18 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 21 / 18 counting each literal once, as printed
  * trig: 1 sin/cos argument (sin/cos of the angle sums)
  */
@@ -509,7 +509,7 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
  * ops: 390 with parameters from p, 355 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 390 / 344 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
@@ -542,7 +542,7 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
  * ops: 340 with parameters from p, 330 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 340 / 315 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
@@ -575,7 +575,7 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
  * ops: 312 with parameters from p, 301 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 312 / 290 counting each literal once, as printed
  * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
@@ -995,7 +995,7 @@ void arm3_cartesian_impedance_sc(const arm3_real sin_q[3], const arm3_real cos_q
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
  * ops: 384 with parameters from p, 349 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 384 / 338 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
@@ -1032,7 +1032,7 @@ void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
  * ops: 334 with parameters from p, 324 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 334 / 309 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
@@ -1069,7 +1069,7 @@ void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real c
  * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
  * out   tau[3]: joint torque command (N m)
  *           [0] tau1  [1] tau2  [2] tau3
- * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5)
+ * regularised by eps: divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)
  * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
  * ops: 306 with parameters from p, 295 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 306 / 284 counting each literal once, as printed
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)

@@ -643,7 +643,7 @@ def manipulability():
 
 
 def manipulability_report():
-    """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4)."""
+    """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4)."""
     q = casadi.SX.sym("q", 3)
     params = casadi.SX.sym("params", 13)
     l1 = params[0]

@@ -759,7 +759,7 @@ def manipulability(q, *, params=None):
 
 
 def manipulability_report(q, *, params=None):
-    """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4).
+    """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4).
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
@@ -1588,7 +1588,7 @@ def singularity_avoidance(q, k_s, m_threshold, eps=1e-06, *, params=None):
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     """
     q = _as_input(q, (3,), 'singularity_avoidance', 'q')
     k_s = _as_input(k_s, (), 'singularity_avoidance', 'k_s')
@@ -1643,7 +1643,7 @@ def singularity_avoidance_report(q, k_s, m_threshold, eps=1e-06, *, params=None)
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     """
     q = _as_input(q, (3,), 'singularity_avoidance_report', 'q')
     k_s = _as_input(k_s, (), 'singularity_avoidance_report', 'k_s')
@@ -1686,7 +1686,7 @@ def complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     q = _as_input(q, (3,), 'complete_control', 'q')
@@ -1878,7 +1878,7 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     q = _as_input(q, (3,), 'complete_control_static', 'q')
@@ -2043,7 +2043,7 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     q = _as_input(q, (3,), 'complete_control_report', 'q')

@@ -397,7 +397,7 @@ class Library:
         return m
 
     def manipulability_report(self, q, *, params=None):
-        """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4). One C call per batch (per state with batched params); see arm3.py."""
+        """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4). One C call per batch (per state with batched params); see arm3.py."""
         q = _as_input(q, (3,), 'manipulability_report', 'q')
         params = _as_params(params, 'manipulability_report')
         batch = _batch_shape('manipulability_report', ('q', q, 1), *_params_batch(params))
@@ -925,7 +925,7 @@ def manipulability(q, *, params=None):
 
 
 def manipulability_report(q, *, params=None):
-    """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, SPEC erratum 4).
+    """The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4).
 
     Inputs (a leading batch shape ... broadcasts):
         q (..., 3): joint angles (rad)
@@ -1095,7 +1095,7 @@ def singularity_avoidance(q, k_s, m_threshold, eps=1e-06, *, params=None):
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     """
     return _default().singularity_avoidance(q, k_s, m_threshold, eps, params=params)
 
@@ -1111,7 +1111,7 @@ def singularity_avoidance_report(q, k_s, m_threshold, eps=1e-06, *, params=None)
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     """
     return _default().singularity_avoidance_report(q, k_s, m_threshold, eps, params=params)
 
@@ -1133,7 +1133,7 @@ def complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-06, lam=
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
@@ -1156,7 +1156,7 @@ def complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control_static(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)
@@ -1179,7 +1179,7 @@ def complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps=1e-0
         params: a Params (default: the robot file's values); its fields broadcast like the inputs
     Returns:
         tau (..., 3): joint torque command (N m)
-    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (SPEC erratum 5).
+    Regularised by eps (default 1e-06): divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5).
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().complete_control_report(q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, params=params)

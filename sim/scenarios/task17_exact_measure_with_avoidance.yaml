@@ -1,6 +1,6 @@
 # Task 17, variant on the exact measure (ours, kept from the first Task 17 runs):
 # complete_control with the dynamically consistent projector and the exact
-# manipulability m = sqrt(det(Jt Jt^T)) (SPEC erratum 4), not the report's
+# manipulability m = sqrt(det(Jt Jt^T)) (docs/errata.md erratum 4), not the report's
 # l1 l2 |sin q2| (that is task17_with/without_singularity_avoidance.yaml).
 # Task 8's unreachable target [0, 1.5] pulls the arm straight, into the exact
 # singularity q2 = q3 = 0 (m = 0). Threshold: 25 % of this measure's maximum

@@ -2,7 +2,7 @@
 # + static projector N_s = I - J^T J+^T applied to -D_null dq and to the
 # singularity-avoidance torque of Problems 2.5.5/2.5.6 on the report's measure
 # m_kin = l1 l2 |sin q2| (generated complete_control_report; the sign of the
-# avoidance term and its regularisation are corrected, SPEC errata 5 and 8).
+# avoidance term and its regularisation are corrected, docs/errata.md errata 5 and 8).
 # Scenario (unstated in the report, chosen here): from q0 = [-90, -20, 90] deg
 # the reachable target x_d = [0.8, 0] m makes the impedance transient swing q2
 # from -20 deg through 0 (t ~ 0.33 s) and settle at +1.3 deg when k_s = 0

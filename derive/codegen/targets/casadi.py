@@ -7,10 +7,11 @@ no default arguments; the module's PARAMS_DEFAULT holds the robot file's values.
 """
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import sympy as sp
+
+from armgen.modules import import_generated
 
 from ..cse import Lowered
 from ..printers.casadi import CasadiPrinter
@@ -74,7 +75,4 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
 
 def save_functions(module_file: Path, folder: Path) -> list[str]:
     """Run the generated module and save every Function into folder/<name>.casadi."""
-    spec = importlib.util.spec_from_file_location(f"_casadi_build_{module_file.stem}", module_file)
-    built = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(built)
-    return built.save_all(folder)
+    return import_generated(module_file, f"_casadi_build_{module_file.stem}").save_all(folder)

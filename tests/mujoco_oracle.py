@@ -1,5 +1,6 @@
 """MuJoCo model (MJCF) of a planar arm, built from its robot file: the
-independent oracle for the tests and the benchmark's reference engine.
+independent oracle for the tests (it lives with them, apart from the simulator
+it checks) and the reference engine of benchmarks/sim/bench_step.py.
 
 Bodies are chained at the link lengths, hinges about z, gravity along -y,
 each link's mass at its centre of mass with the robot file's inertia about
