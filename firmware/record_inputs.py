@@ -250,6 +250,9 @@ def main(argv=None) -> int:
     ap.add_argument("--force", action="store_true",
                     help="write into a folder holding other files (they are never replaced or removed)")
     args = ap.parse_args(argv)
+    if args.max_steps < 2:          # a recording spans the run: its first and last rows at least
+        print(f"error: --max-steps: must be >= 2, got {args.max_steps}", file=sys.stderr)
+        return 2
     try:
         folder = output_folder(args.out, args.force)     # checked before any work
         n, gains = scenario_gains(args.scenario)

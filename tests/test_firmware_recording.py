@@ -106,3 +106,14 @@ def test_real_run_recorded_through_the_cli_keeps_rows_across_the_run(tmp_path, m
     check_sampling(rec, source, max_steps)
     if max_steps == 401:
         assert np.array_equal(kept_indices(rec, source["t"]), np.arange(0, 4001, 10))
+
+
+@pytest.mark.parametrize("max_steps", ["1", "0", "-5"])
+def test_a_max_steps_below_two_is_refused_in_one_line_before_any_work(tmp_path, capsys, max_steps):
+    """A recording holds the run's first and last rows: --max-steps < 2 exits 2 with one line, writes nothing."""
+    out = tmp_path / "recording"
+    assert main(["--scenario", str(FIRMWARE_SCENARIO), "--trajectory", str(tmp_path / "none.csv"),
+                 "--out", str(out), "--max-steps", max_steps]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: --max-steps: must be >= 2, got {max_steps}", err
+    assert not out.exists()
