@@ -11,6 +11,7 @@ from ..robot import Robot
 from . import render
 from .cse import Lowered, lower
 from .spec import ModuleSpec, build_spec
+from .targets import api as api_target
 from .targets import c as c_target
 from .targets import casadi as casadi_target
 from .targets import python as python_target
@@ -48,11 +49,13 @@ def generate(robot: Robot, out: Path | OutputFolder, log=None, force: bool = Fal
     c_context = c_target.context(module, lowered)
     contexts = ((c_target, c_context),
                 (python_target, python_target.context(module, lowered, c_context)),
-                (casadi_target, casadi_target.context(module, lowered)))
+                (casadi_target, casadi_target.context(module, lowered)),
+                (api_target, api_target.context(module, c_context)))
     with folder.transaction() as staged:
         for target, ctx in contexts:
             for template, name in target.TEMPLATES:
                 staged.write_text(name.format(robot=module.robot), render.render(env, template, ctx))
+        staged.write_text(api_target.MANIFEST.format(robot=module.robot), api_target.manifest_text(module, c_context))
         stage("render", t0)
         t0 = time.perf_counter()
         # One folder per robot: function names repeat across robots sharing an output folder.

@@ -60,6 +60,12 @@ class FunctionSpec:
     outputs: tuple[Arg, ...]
     regularisers: tuple[Regulariser, ...] = ()
     uses_state: bool = False        # takes / updates the observer state struct
+    # A joint-torque law a simulator or firmware can run as its controller (the
+    # manifest's controller table lists these in spec order, codes from 1).
+    controller: bool = False
+    # Controllers with a task part: (function, inputs zeroed) whose torque is the
+    # law without its nullspace terms (the simulator's tau_task column).
+    task: tuple[str, tuple[str, ...]] | None = None
 
     def input(self, name: str) -> Arg:
         return next(a for a in self.inputs if a.name == name)
@@ -195,8 +201,8 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
 
     f = []
 
-    def add(name, doc, inputs, outputs, regs=(), uses_state=False):
-        f.append(FunctionSpec(name, doc, tuple(inputs), tuple(outputs), tuple(regs), uses_state))
+    def add(name, doc, inputs, outputs, regs=(), uses_state=False, controller=False, task=None):
+        f.append(FunctionSpec(name, doc, tuple(inputs), tuple(outputs), tuple(regs), uses_state, controller, task))
 
     add("fk", "TCP pose [x, y, phi] of the tip of the last link.", [q],
         [_vec("pose", "TCP pose", e["fk"], pose_labels)])
@@ -243,13 +249,13 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     add("nullspace_projector_static", "Static projector I - Jt^T Jpinv^T (Problem 2.5.7).",
         [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector_static"])], [lam_static])
     add("gravity_compensation", "tau = g(q) (Task 4).", [q],
-        [_vec("tau", tau_doc, e["gravity_compensation"], structure=FORCE)])
+        [_vec("tau", tau_doc, e["gravity_compensation"], structure=FORCE)], controller=True)
     add("joint_pd", "tau = -K_p (q - q_d) - K_d dq + g(q) (Problem 2.2.1 with gravity compensation).",
-        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd"])])
+        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd"])], controller=True)
     add("joint_pd_uncompensated", "tau = -K_p (q - q_d) - K_d dq, no gravity compensation (Task 6).",
-        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd_uncompensated"])])
+        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd_uncompensated"])], controller=True)
     add("cartesian_impedance", "tau = Jt^T (-K (x - x_d) - D dx) + g(q) (Problem 2.3.4 with gravity compensation).",
-        [q, dq, x_d, k_t, d_t], [tau_out(e["cartesian_impedance"])])
+        [q, dq, x_d, k_t, d_t], [tau_out(e["cartesian_impedance"])], controller=True)
     add("nullspace_damping", "tau = -N D_null dq with the dynamically consistent projector (Problem 2.5.3).",
         [q, dq, d_null, lam], [tau_out(e["nullspace_damping"])], [lam_dynamic])
     add("nullspace_damping_static", "tau = -N D_null dq with the static projector.",
@@ -260,19 +266,24 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         add("singularity_avoidance_report", "As singularity_avoidance with the report's m = l1 l2 |sin q2|.",
             [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance_report"])], [eps_avoid_reg])
     complete_inputs = [q, dq, x_d, k_t, d_t, d_null, k_s, m_thr, eps_avoid, lam]
+    impedance_task = ("cartesian_impedance", ())     # the complete laws without N (...) terms
     add("complete_control", "Impedance + g + N (-D_null dq) + N tau_avoid with the dynamic projector (Problem 2.5.7).",
-        complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_dynamic])
+        complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_dynamic], controller=True,
+        task=impedance_task)
     add("complete_control_static", "As complete_control with the static projector I - Jt^T Jpinv^T (the report's choice).",
-        complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_static])
+        complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_static], controller=True,
+        task=impedance_task)
     if n == 3:
         add("complete_control_report", "The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| "
             "(sign of the avoidance term and its regularisation corrected, errata 5 and 8).",
-            complete_inputs, [tau_out(e["complete_control_report"])], [eps_avoid_reg, lam_static])
+            complete_inputs, [tau_out(e["complete_control_report"])], [eps_avoid_reg, lam_static], controller=True,
+            task=impedance_task)
     add("operational_space_control", "Operational-space law (extension, not in the report): "
         "Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, "
         "Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx "
         "whatever the nullspace does (erratum 12).",
-        [q, dq, x_d, k_t, d_t, friction, d_null, lam], [tau_out(e["operational_space_control"])], [lam_dynamic])
+        [q, dq, x_d, k_t, d_t, friction, d_null, lam], [tau_out(e["operational_space_control"])], [lam_dynamic],
+        controller=True, task=("operational_space_control", ("D_null",)))
 
     sigma_out = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True,
                     structure=FORCE)
@@ -293,7 +304,23 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     module = ModuleSpec(robot=robot.name, source=display_path(robot.source), n=n, params=tuple(fields), functions=tuple(f),
                         dq=tuple(s.dq))
     _check_inputs_cover_outputs(module)
+    _check_controller_tasks(module)
     return module
+
+
+def _check_controller_tasks(module: ModuleSpec) -> None:
+    """A controller's task part names a function whose inputs are among the controller's."""
+    by_name = {fn.name: fn for fn in module.functions}
+    for fn in module.functions:
+        if fn.task is None:
+            continue
+        task, zero = fn.task
+        own = {a.name for a in fn.inputs}
+        if not fn.controller or task not in by_name:
+            raise ValueError(f"spec: {fn.name}: task {task!r} is not a function of the spec (or {fn.name} is no controller)")
+        missing = ({a.name for a in by_name[task].inputs} | set(zero)) - own
+        if missing:
+            raise ValueError(f"spec: {fn.name}: task {task} needs {', '.join(sorted(missing))}, not inputs of {fn.name}")
 
 
 def _check_inputs_cover_outputs(module: ModuleSpec) -> None:
