@@ -5,7 +5,9 @@
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := all
-ROBOT ?= robots/planar3.yaml
+# The report's arm: the robot generated/ holds (mk/codegen.mk: any other ROBOT= builds under build/).
+DEFAULT_ROBOT := robots/planar3.yaml
+ROBOT ?= $(DEFAULT_ROBOT)
 VENV := .venv
 PY := $(VENV)/bin/python
 VENV_STAMP := $(VENV)/.installed-$(shell sha1sum requirements.lock | cut -c1-12)
@@ -49,3 +51,4 @@ remove_build_dir = @case "$(abspath $(1))/" in "$(abspath build)/"*) rm -rf "$(1
 clean:
 	rm -rf build
 	python3 -m armgen.output remove report --owner sim-report
+	python3 -m armgen.output remove generated --owner bindings-$(call robot_name,$(DEFAULT_ROBOT))

@@ -6,6 +6,7 @@ every tool and test imports them through :func:`import_generated`, which
 neither changes sys.path nor registers the module in sys.modules (two robots
 with one file name, or one file imported twice, never collide).
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -32,8 +33,9 @@ def import_generated(path, name: str | None = None):
     try:
         spec.loader.exec_module(module)
     except Exception as exc:  # any failure of a broken file is its problem, reported in one line
-        raise GeneratedModuleError(f"{where}: does not import: {type(exc).__name__}: {one_line(exc)}"
-                                   " (regenerate it)") from exc
+        raise GeneratedModuleError(
+            f"{where}: does not import: {type(exc).__name__}: {one_line(str(exc))} (regenerate it)"
+        ) from exc
     return module
 
 

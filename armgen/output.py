@@ -28,6 +28,7 @@ and check) writes through an OutputFolder:
   when its manifest was already written.
 Crash safety is against killed processes, not power loss (nothing is fsynced).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,14 +46,17 @@ import sys
 import tempfile
 import threading
 from pathlib import Path, PurePosixPath
+from typing import Any
+
+from .paths import source_root
 
 FORMAT = 1
-META = ".armgen"                     # the manifests and stages inside an output folder
-PROBE_PREFIX = ".armgen-probe-"      # the writability probe (a run killed while probing may leave one)
-CACHE_DIRS = frozenset({"__pycache__"})   # Python's caches of owned modules: neither ours nor foreign
-REPO_ROOT = Path(__file__).resolve().parents[1]
+META = ".armgen"  # the manifests and stages inside an output folder
+PROBE_PREFIX = ".armgen-probe-"  # the writability probe (a run killed while probing may leave one)
+CACHE_DIRS = frozenset({"__pycache__"})  # Python's caches of owned modules: neither ours nor foreign
+REPO_ROOT = source_root()  # the repository, or the installed package's data
 _OWNER = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,127}")
-_SHOWN = 3                           # foreign entries named in the refusal
+_SHOWN = 3  # foreign entries named in the refusal
 
 
 class OutputError(Exception):
@@ -143,7 +147,7 @@ def atomic_file(path):
     os.close(fd)
     try:
         yield Path(tmp)
-        os.chmod(tmp, 0o644)                 # mkstemp creates 0600; outputs are for everyone to read
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; outputs are for everyone to read
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -158,12 +162,13 @@ class OutputFolder:
     ``tx.path(rel)`` / ``tx.write_text``); leaving the block commits them.
     """
 
-    def __init__(self, path, owner: str, *, tool: str, force: bool = False, shared: bool = False,
-                 option: str = "--out"):
+    def __init__(
+        self, path, owner: str, *, tool: str, force: bool = False, shared: bool = False, option: str = "--out"
+    ):
         if not _OWNER.fullmatch(owner) or owner.startswith("stage-"):
             raise ValueError(f"invalid owner name {owner!r}")
         self.given = str(path)
-        self.path = Path(os.path.abspath(path))   # not resolve(): a link given as the folder must show as one
+        self.path = Path(os.path.abspath(path))  # not resolve(): a link given as the folder must show as one
         self.owner, self.tool, self.force, self.shared, self.option = owner, tool, force, shared, option
         self.meta = self.path / META
         self.manifest = self.meta / f"{owner}.json"
@@ -171,8 +176,9 @@ class OutputFolder:
         if not force:
             problem = self.protected()
             if problem:
-                raise self.error(f"{problem}; give a folder of its own (or --force to write there, "
-                                 "beside what is there)")
+                raise self.error(
+                    f"{problem}; give a folder of its own (or --force to write there, beside what is there)"
+                )
         self.previous: dict[str, str] = {}
         if self.path.is_dir():
             self._check_meta()
@@ -210,7 +216,7 @@ class OutputFolder:
         if real == Path(real.anchor):
             return "is the root folder"
         places = [("the repository armgen runs from", REPO_ROOT), ("the home directory", Path.home())]
-        with contextlib.suppress(OSError):      # the current directory may have been removed
+        with contextlib.suppress(OSError):  # the current directory may have been removed
             places.insert(0, ("the current directory", Path.cwd()))
         for what, place in places:
             place = place.resolve()
@@ -231,8 +237,10 @@ class OutputFolder:
         found = list(itertools.islice(foreign_entries(self.path, owned), _SHOWN + 1))
         if found:
             names = ", ".join(found[:_SHOWN]) + (", ..." if len(found) > _SHOWN else "")
-            raise self.error(f"holds files no armgen manifest lists ({names}); give an empty folder or one "
-                             "armgen wrote (--force writes beside them and keeps them)")
+            raise self.error(
+                f"holds files no armgen manifest lists ({names}); give an empty folder or one "
+                "armgen wrote (--force writes beside them and keeps them)"
+            )
 
     def _check_writable(self) -> None:
         if not self.path.exists():
@@ -240,7 +248,7 @@ class OutputFolder:
             self._probe(parent, f"cannot create it: {parent} is not writable")
             return
         dirs = {self.path} | ({self.meta} if self.meta.is_dir() else set())
-        for rel in self.previous:                # the folders holding our files: each is renamed into
+        for rel in self.previous:  # the folders holding our files: each is renamed into
             d = (self.path / rel).parent
             if d.is_dir() and not d.is_symlink():
                 dirs.add(d)
@@ -257,7 +265,7 @@ class OutputFolder:
         os.unlink(name)
 
     # ------------------------------------------------------- operations
-    def transaction(self) -> "Transaction":
+    def transaction(self) -> Transaction:
         return Transaction(self)
 
     def remove(self) -> int:
@@ -266,7 +274,7 @@ class OutputFolder:
         if not self.path.is_dir():
             return 0
         with self.transaction():
-            pass                                 # an empty transaction drops the owner's files
+            pass  # an empty transaction drops the owner's files
         return count
 
 
@@ -301,6 +309,7 @@ def foreign_entries(folder: Path, owned: set[str]):
 # rename: {"ops": [[kind, rel], ...], "mkdirs": [...], "manifest": sha256 or null,
 # "owner": ...}. Each rename is atomic, so which ops ran is read off the stage.
 
+
 def _op_done(stage: Path, kind: str, rel: str) -> bool:
     if kind == "remove":
         return os.path.lexists(stage / "old" / rel)
@@ -331,7 +340,7 @@ def _undo(folder: Path, stage: Path, journal: dict) -> None:
         elif kind == "replace":
             if not os.path.lexists(new) and os.path.lexists(old):
                 os.replace(old, target)
-        elif os.path.lexists(old):               # remove
+        elif os.path.lexists(old):  # remove
             os.replace(old, target)
     for d in reversed(journal["mkdirs"]):
         with contextlib.suppress(OSError):
@@ -375,9 +384,9 @@ def recover(folder) -> list[str]:
                 try:
                     held.enter_context(_flock(stage, blocking=False))
                 except BlockingIOError:
-                    continue                     # a live run's stage
+                    continue  # a live run's stage
                 journal_path = stage / "journal.json"
-                if not journal_path.exists():    # killed while staging: nothing was moved yet
+                if not journal_path.exists():  # killed while staging: nothing was moved yet
                     shutil.rmtree(stage)
                     done.append(f"{stage}: removed an unfinished stage")
                     continue
@@ -401,17 +410,24 @@ class Transaction:
     def __init__(self, folder: OutputFolder):
         self.folder = folder
         self.stage: Path | None = None
-        self._created: list[Path] = []            # folders this run made (removed again on failure)
-        self._defer = False                       # during rollback and after the commit point
+        self._created: list[Path] = []  # folders this run made (removed again on failure)
+        self._defer = False  # during rollback and after the commit point
         self._pending: list[int] = []
-        self._handlers: dict[int, object] = {}
+        self._handlers: dict[int, Any] = {}
         self._pid = os.getpid()
-        self._lock = None
-        self._keep_stage = False                  # a committed stage, or one a failed rollback still needs
+        self._lock: Any = None
+        self._keep_stage = False  # a committed stage, or one a failed rollback still needs
+
+    @property
+    def stage_dir(self) -> Path:
+        """The open stage (only between __enter__ and the end of the transaction)."""
+        if self.stage is None:
+            raise RuntimeError("the transaction is not open")
+        return self.stage
 
     @property
     def root(self) -> Path:
-        return self.stage / "new"
+        return self.stage_dir / "new"
 
     def path(self, rel: str) -> Path:
         """Where to write rel (its folder is created)."""
@@ -430,7 +446,7 @@ class Transaction:
 
     # ------------------------------------------------------------ signals
     def _on_signal(self, signum, frame):
-        if os.getpid() != self._pid:              # a forked worker (e.g. a figure pool): die as by default
+        if os.getpid() != self._pid:  # a forked worker (e.g. a figure pool): die as by default
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
             return
@@ -457,7 +473,7 @@ class Transaction:
         self._handlers.clear()
 
     # -------------------------------------------------------------- enter
-    def __enter__(self) -> "Transaction":
+    def __enter__(self) -> Transaction:
         f = self.folder
         self._install()
         try:
@@ -498,7 +514,7 @@ class Transaction:
             signals = list(self._pending)
             if isinstance(failure, Terminated):
                 signals.append(failure.signum)
-            for sig in signals:                   # now delivered to the handler the caller had
+            for sig in signals:  # now delivered to the handler the caller had
                 signal.raise_signal(sig)
         return False
 
@@ -524,7 +540,7 @@ class Transaction:
                 st = os.lstat(cur)
             except FileNotFoundError:
                 return None
-            sub = "/".join(parts[:i + 1])
+            sub = "/".join(parts[: i + 1])
             if stat.S_ISLNK(st.st_mode):
                 return f"{sub} is a symbolic link; armgen does not write through links"
             if i < len(parts) - 1 and not stat.S_ISDIR(st.st_mode):
@@ -538,8 +554,10 @@ class Transaction:
         ops, mkdirs = [], []
         for rel in sorted(staged):
             if rel in others:
-                raise f.error(f"{rel} belongs to {others[rel]} ({META}/{others[rel]}.json); "
-                              f"{f.owner} does not replace another owner's file: nothing written")
+                raise f.error(
+                    f"{rel} belongs to {others[rel]} ({META}/{others[rel]}.json); "
+                    f"{f.owner} does not replace another owner's file: nothing written"
+                )
             problem = self._walk_check(rel)
             if problem:
                 raise f.error(f"{problem}: nothing written")
@@ -547,11 +565,13 @@ class Transaction:
             if os.path.lexists(target):
                 same = _same_bytes(target, staged[rel])
                 if rel not in old and not same:
-                    raise f.error(f"{rel} exists and no armgen manifest lists it; armgen never replaces a file "
-                                  "it did not write (move it away): nothing written")
+                    raise f.error(
+                        f"{rel} exists and no armgen manifest lists it; armgen never replaces a file "
+                        "it did not write (move it away): nothing written"
+                    )
                 if not same:
                     ops.append(["replace", rel])
-                continue                          # unchanged, or a foreign file with these bytes: adopted
+                continue  # unchanged, or a foreign file with these bytes: adopted
             ops.append(["add", rel])
             for parent in reversed(PurePosixPath(rel).parents[:-1]):
                 d = str(parent)
@@ -559,11 +579,11 @@ class Transaction:
                     mkdirs.append(d)
         for rel in sorted(set(old) - set(staged)):
             if self._walk_check(rel) is None and os.path.isfile(f.path / rel):
-                ops.append(["remove", rel])       # through a link, or no longer a file: left alone
+                ops.append(["remove", rel])  # through a link, or no longer a file: left alone
         return ops, mkdirs
 
     def _apply(self, kind: str, rel: str) -> None:
-        new, old, target = self.root / rel, self.stage / "old" / rel, self.folder.path / rel
+        new, old, target = self.root / rel, self.stage_dir / "old" / rel, self.folder.path / rel
         if kind == "add":
             os.rename(new, target)
             return
@@ -571,7 +591,7 @@ class Transaction:
         if kind == "remove":
             os.rename(target, old)
             return
-        try:                                      # replace: keep the old bytes, then one atomic rename
+        try:  # replace: keep the old bytes, then one atomic rename
             os.link(target, old)
         except OSError:
             part = old.with_name(old.name + ".part")
@@ -582,7 +602,7 @@ class Transaction:
     def _commit(self) -> None:
         f = self.folder
         try:
-            with _flock(f.meta):                  # one commit or recovery at a time in a folder
+            with _flock(f.meta):  # one commit or recovery at a time in a folder
                 self._commit_locked()
         except BaseException:
             if not self._keep_stage:
@@ -602,17 +622,22 @@ class Transaction:
         digests = {rel: _sha256(p) for rel, p in staged.items()}
         data = manifest_bytes(f.owner, f.tool, digests) if digests else None
         current = f.manifest.read_bytes() if f.manifest.exists() else None
-        if not ops and data == current:           # nothing changed: nothing is touched
+        if not ops and data == current:  # nothing changed: nothing is touched
             self._defer = True
             self._discard()
             return
-        journal = {"format": FORMAT, "owner": f.owner, "ops": ops, "mkdirs": mkdirs,
-                   "manifest": None if data is None else hashlib.sha256(data).hexdigest()}
+        journal = {
+            "format": FORMAT,
+            "owner": f.owner,
+            "ops": ops,
+            "mkdirs": mkdirs,
+            "manifest": None if data is None else hashlib.sha256(data).hexdigest(),
+        }
         where = "the journal"
         try:
-            tmp = self.stage / "journal.json.tmp"
+            tmp = self.stage_dir / "journal.json.tmp"
             tmp.write_text(json.dumps(journal), encoding="utf-8")
-            os.rename(tmp, self.stage / "journal.json")
+            os.rename(tmp, self.stage_dir / "journal.json")
             for d in mkdirs:
                 where = d
                 os.mkdir(f.path / d)
@@ -622,33 +647,35 @@ class Transaction:
             where = f"{META}/{f.owner}.json"
             if data is None:
                 if current is not None:
-                    os.rename(f.manifest, self.stage / "old-manifest.json")
+                    os.rename(f.manifest, self.stage_dir / "old-manifest.json")
             else:
-                (self.stage / "manifest.json").write_bytes(data)
-                os.replace(self.stage / "manifest.json", f.manifest)   # the commit point
+                (self.stage_dir / "manifest.json").write_bytes(data)
+                os.replace(self.stage_dir / "manifest.json", f.manifest)  # the commit point
         except BaseException as exc:
             self._defer = True
-            if _committed(f.path, self.stage, journal):   # the signal came just after the commit point
+            if _committed(f.path, self.stage_dir, journal):  # the signal came just after the commit point
                 self._finish(journal)
                 raise
             try:
-                _undo(f.path, self.stage, journal)
+                _undo(f.path, self.stage_dir, journal)
             except OSError as undo_exc:
                 self._keep_stage = True
-                raise f.error(f"{where}: {getattr(exc, 'strerror', None) or exc}, and the rollback failed "
-                              f"({undo_exc.strerror or undo_exc}): the earlier files are in {self.stage}; "
-                              "the next run on this folder restores them") from None
+                raise f.error(
+                    f"{where}: {getattr(exc, 'strerror', None) or exc}, and the rollback failed "
+                    f"({undo_exc.strerror or undo_exc}): the earlier files are in {self.stage}; "
+                    "the next run on this folder restores them"
+                ) from None
             self._discard()
             if isinstance(exc, OSError):
                 raise f.error(f"cannot write {where}: {exc.strerror or exc}; nothing was changed") from None
             raise
-        self._defer = True                        # committed: from here on only cleaning up
+        self._defer = True  # committed: from here on only cleaning up
         self._finish(journal)
 
     def _finish(self, journal: dict) -> None:
-        self._keep_stage = True                   # committed: never discarded, at worst finished by recover()
+        self._keep_stage = True  # committed: never discarded, at worst finished by recover()
         with contextlib.suppress(OSError):
-            _finish(self.folder.path, self.stage, journal)
+            _finish(self.folder.path, self.stage_dir, journal)
 
     # ---------------------------------------------------------- cleanup
     def _unlock(self) -> None:
@@ -672,9 +699,10 @@ class Transaction:
 
 # -------------------------------------------------------------------- CLI
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m armgen.output",
-                                 description="Remove the files armgen wrote into a folder (per its manifests); "
-                                             "everything else stays.")
+    ap = argparse.ArgumentParser(
+        prog="python -m armgen.output",
+        description="Remove the files armgen wrote into a folder (per its manifests); everything else stays.",
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     rm = sub.add_parser("remove", help="remove the files the manifests in DIR list")
     rm.add_argument("folder", metavar="DIR")
@@ -694,7 +722,7 @@ def main(argv=None) -> int:
         return 2
     if not path.is_dir():
         return 0
-    with contextlib.suppress(OSError):       # emptied: the folder goes too (an empty .armgen/ with it)
+    with contextlib.suppress(OSError):  # emptied: the folder goes too (an empty .armgen/ with it)
         if os.path.isdir(path / META):
             os.rmdir(path / META)
         if not probe.protected():

@@ -4,13 +4,16 @@ Code templates (C, Python) render printed strings verbatim; HTML templates
 (``autoescape=True``) escape every value that is not marked safe.
 Undefined variables are errors in both.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 
 import jinja2
 
-TEMPLATE_ROOT = Path(__file__).resolve().parents[1] / "templates"
+from .paths import resource
+
+TEMPLATE_ROOT = resource("templates")
 
 
 def environment(root: Path = TEMPLATE_ROOT, autoescape: bool = False) -> jinja2.Environment:

@@ -23,6 +23,7 @@ classes of both file kinds derive from :class:`InputFileError`, which keeps
 the message on one line. Values printed in messages go through
 :func:`short_repr`, so no value is ever printed whole.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,22 +34,28 @@ from pathlib import Path
 
 import yaml
 
-MAX_BYTES = 1 << 20          # 1 MiB; the shipped robot and scenario files are under 3 KiB
-MAX_NODES = 10_000           # expanded nodes; the largest shipped file has about 60
-MAX_DEPTH = 32               # nesting; the deepest shipped field (a full gain matrix) is 3 levels down
-MAX_INT_DIGITS = 4300        # CPython's int/str conversion limit (sys.int_info.default_max_str_digits)
-SHORT = 60                   # characters of a value shown in a message
+MAX_BYTES = 1 << 20  # 1 MiB; the shipped robot and scenario files are under 3 KiB
+MAX_NODES = 10_000  # expanded nodes; the largest shipped file has about 60
+MAX_DEPTH = 32  # nesting; the deepest shipped field (a full gain matrix) is 3 levels down
+MAX_INT_DIGITS = 4300  # CPython's int/str conversion limit (sys.int_info.default_max_str_digits)
+SHORT = 60  # characters of a value shown in a message
 
 _TAG = "tag:yaml.org,2002:"
 _NULL = re.compile(r"(~|null|Null|NULL|)\Z")
 _BOOL = {"true": True, "True": True, "TRUE": True, "false": False, "False": False, "FALSE": False}
 _INT = re.compile(r"[-+]?[0-9]+\Z")
 _FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?\Z")
-_SPECIAL_FLOAT = {".inf": math.inf, ".Inf": math.inf, ".INF": math.inf,
-                  ".nan": math.nan, ".NaN": math.nan, ".NAN": math.nan}
+_SPECIAL_FLOAT = {
+    ".inf": math.inf,
+    ".Inf": math.inf,
+    ".INF": math.inf,
+    ".nan": math.nan,
+    ".NaN": math.nan,
+    ".NAN": math.nan,
+}
 # What PyYAML's reader refuses (yaml/reader.py NON_PRINTABLE), found here first for a clearer line.
-_NON_TEXT = re.compile("[^\x09\x0A\x0D\x20-\x7E\x85\xA0-\uD7FF\uE000-\uFFFD\U00010000-\U0010FFFF]")
-_PLAIN_FIELD = re.compile(r"[A-Za-z0-9_.\[\]-]{1,%d}\Z" % SHORT)
+_NON_TEXT = re.compile("[^\x09\x0a\x0d\x20-\x7e\x85\xa0-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+_PLAIN_FIELD = re.compile(rf"[A-Za-z0-9_.\[\]-]{{1,{SHORT}}}\Z")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f]")
 
 
@@ -57,6 +64,7 @@ class Real(float):
     (``text``): exact decimals for robot files, the user's own digits in messages."""
 
     __slots__ = ("text",)
+    text: str
 
     def __new__(cls, value, text: str | None = None):
         self = super().__new__(cls, value)
@@ -97,7 +105,7 @@ def short_repr(value, limit: int = SHORT) -> str:
     elif isinstance(value, bool) or value is None:
         return repr(value)
     elif isinstance(value, int):
-        if value.bit_length() > 3.33 * MAX_INT_DIGITS:     # str() would refuse it: say how large it is
+        if value.bit_length() > 3.33 * MAX_INT_DIGITS:  # str() would refuse it: say how large it is
             return f"{'-' if value < 0 else ''}an integer of about {int(value.bit_length() * 0.30103)} digits"
         text = str(value)
         if len(text) > limit:
@@ -147,7 +155,8 @@ def kind(value) -> str:
         return "a boolean"
     if isinstance(value, (int, float)):
         return "a number"
-    return {str: "text", list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+    names: dict[type, str] = {str: "text", list: "a list", dict: "a mapping"}
+    return names.get(type(value), type(value).__name__)
 
 
 def real_value(text: str) -> float:
@@ -159,6 +168,7 @@ def real_value(text: str) -> float:
 
 
 # --- reading -------------------------------------------------------------------
+
 
 def read_text(path, error) -> str:
     """The file's text, or error(path, "<file>", problem) in one line."""
@@ -184,20 +194,26 @@ def read_text(path, error) -> str:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line, column = _line_column(data[: exc.start].decode("utf-8", "replace"))
-        raise error(path, "<file>", f"not UTF-8 text: byte 0x{data[exc.start]:02x} at line {line}, "
-                                    f"column {column} ({exc.reason})") from None
+        raise error(
+            path,
+            "<file>",
+            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at line {line}, column {column} ({exc.reason})",
+        ) from None
     bad = _NON_TEXT.search(text)
     if bad:
         line, column = _line_column(text[: bad.start()])
-        raise error(path, "<file>", f"not a text file: control character U+{ord(bad.group()):04X} at line {line}, "
-                                    f"column {column}")
+        raise error(
+            path,
+            "<file>",
+            f"not a text file: control character U+{ord(bad.group()):04X} at line {line}, column {column}",
+        )
     return text
 
 
 def _os_reason(exc) -> str:
     if isinstance(exc, OSError):
         return exc.strerror or type(exc).__name__
-    return str(exc)                             # ValueError: e.g. an embedded null byte
+    return str(exc)  # ValueError: e.g. an embedded null byte
 
 
 def _line_column(before: str) -> tuple[int, int]:
@@ -222,7 +238,7 @@ def load_yaml(path, error):
 
 
 def _tag_name(tag: str) -> str:
-    return short_repr_text("!!" + tag[len(_TAG):] if tag.startswith(_TAG) else tag, 40)
+    return short_repr_text("!!" + tag[len(_TAG) :] if tag.startswith(_TAG) else tag, 40)
 
 
 def short_repr_text(text: str, limit: int) -> str:
@@ -232,8 +248,10 @@ def short_repr_text(text: str, limit: int) -> str:
 
 # --- building the document from events ----------------------------------------
 
+
 class _Open:
     """A mapping or sequence being built, with what is needed to name its fields."""
+
     __slots__ = ("value", "field", "anchor", "start_count", "key", "has_key")
 
     def __init__(self, value, field, anchor, start_count):
@@ -265,7 +283,7 @@ class _Builder:
         top = self.stack[-1]
         if isinstance(top.value, list):
             return f"{top.field}[{len(top.value)}]" if top.field != "<file>" else f"[{len(top.value)}]"
-        if not top.has_key:                     # the node is a key: name the mapping
+        if not top.has_key:  # the node is a key: name the mapping
             return top.field
         key = field_name(top.key)
         return key if top.field == "<file>" else f"{top.field}.{key}"
@@ -273,9 +291,12 @@ class _Builder:
     def _grow(self, size: int, event):
         self.count += size
         if self.count > MAX_NODES:
-            self.fail(self._child_field(), f"the document expands to more than {MAX_NODES} nodes (through aliases, "
-                                           "e.g. a 'billion laughs' bomb); robot and scenario files hold a few dozen",
-                      event.start_mark)
+            self.fail(
+                self._child_field(),
+                f"the document expands to more than {MAX_NODES} nodes (through aliases, "
+                "e.g. a 'billion laughs' bomb); robot and scenario files hold a few dozen",
+                event.start_mark,
+            )
 
     def _add(self, value, event):
         """Place a finished node into its parent (or as the document)."""
@@ -310,11 +331,18 @@ class _Builder:
                 self._add(value, event)
             elif isinstance(event, yaml.AliasEvent):
                 if event.anchor in self.open_anchors:
-                    self.fail(self._child_field(), f"alias *{short_repr_text(event.anchor, 40)} refers to a node "
-                                                   "that contains it (a recursive structure)", event.start_mark)
+                    self.fail(
+                        self._child_field(),
+                        f"alias *{short_repr_text(event.anchor, 40)} refers to a node "
+                        "that contains it (a recursive structure)",
+                        event.start_mark,
+                    )
                 if event.anchor not in self.anchors:
-                    self.fail(self._child_field(), f"alias *{short_repr_text(event.anchor, 40)} has no anchor "
-                                                   "defined before it", event.start_mark)
+                    self.fail(
+                        self._child_field(),
+                        f"alias *{short_repr_text(event.anchor, 40)} has no anchor defined before it",
+                        event.start_mark,
+                    )
                 value, size = self.anchors[event.anchor]
                 self._grow(size, event)
                 self._add(value, event)
@@ -324,8 +352,11 @@ class _Builder:
                 if len(self.stack) >= MAX_DEPTH:
                     self.fail(self._child_field(), f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
                 if self.stack and isinstance(self.stack[-1].value, dict) and not self.stack[-1].has_key:
-                    self.fail(self.stack[-1].field, "a mapping key must be a single value, got "
-                                                    + ("a mapping" if mapping else "a list"), event.start_mark)
+                    self.fail(
+                        self.stack[-1].field,
+                        "a mapping key must be a single value, got " + ("a mapping" if mapping else "a list"),
+                        event.start_mark,
+                    )
                 self._grow(1, event)
                 node = _Open({} if mapping else [], self._child_field(), event.anchor, self.count)
                 if event.anchor is not None:
@@ -342,19 +373,27 @@ class _Builder:
 
     def _check_tag(self, event, allowed: str):
         if event.tag not in (None, "!", allowed):
-            self.fail(self._child_field(), f"tag {_tag_name(event.tag)} is not supported "
-                                           "(plain values, lists and mappings only)", event.start_mark)
+            self.fail(
+                self._child_field(),
+                f"tag {_tag_name(event.tag)} is not supported (plain values, lists and mappings only)",
+                event.start_mark,
+            )
 
     def _scalar(self, event):
         text, tag = event.value, event.tag
-        if tag is None and event.implicit[0]:       # plain scalar: resolve by the YAML 1.2 core schema
+        if tag is None and event.implicit[0]:  # plain scalar: resolve by the YAML 1.2 core schema
             if _NULL.match(text):
                 return None
             if text in _BOOL:
                 return _BOOL[text]
-            tag = _TAG + ("int" if _INT.match(text) else "float" if _FLOAT.match(text)
-                          or text.lstrip("+-") in _SPECIAL_FLOAT else "str")
-        elif tag in (None, "!"):                    # quoted, or the non-specific tag: text
+            tag = _TAG + (
+                "int"
+                if _INT.match(text)
+                else "float"
+                if _FLOAT.match(text) or text.lstrip("+-") in _SPECIAL_FLOAT
+                else "str"
+            )
+        elif tag in (None, "!"):  # quoted, or the non-specific tag: text
             return text
         if tag == _TAG + "str":
             return text
@@ -369,10 +408,26 @@ class _Builder:
         if tag == _TAG + "null" and _NULL.match(text):
             return None
         if tag in (_TAG + "int", _TAG + "float", _TAG + "bool", _TAG + "null"):
-            self.fail(self._child_field(), f"{short_repr(text)} is not a valid {tag[len(_TAG):]}", event.start_mark)
-        self.fail(self._child_field(), f"tag {_tag_name(tag)} is not supported "
-                                       "(plain values, lists and mappings only)", event.start_mark)
+            self.fail(self._child_field(), f"{short_repr(text)} is not a valid {tag[len(_TAG) :]}", event.start_mark)
+        self.fail(
+            self._child_field(),
+            f"tag {_tag_name(tag)} is not supported (plain values, lists and mappings only)",
+            event.start_mark,
+        )
 
 
-__all__ = ["InputFileError", "MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "Real", "display_path", "field_name", "kind",
-           "load_yaml", "one_line", "real_value", "read_text", "short_repr"]
+__all__ = [
+    "InputFileError",
+    "MAX_BYTES",
+    "MAX_DEPTH",
+    "MAX_NODES",
+    "Real",
+    "display_path",
+    "field_name",
+    "kind",
+    "load_yaml",
+    "one_line",
+    "real_value",
+    "read_text",
+    "short_repr",
+]

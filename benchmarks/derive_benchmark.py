@@ -7,6 +7,7 @@ make every run after the first look faster than a real `python -m derive`),
 and the table shows the median over the repeats, in milliseconds, with each
 total's ratio to the 3-link total. A benchmark, not a test: nothing is asserted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,8 +33,14 @@ def _child(n: int) -> None:
 
 
 def _run(n: int) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--child", str(n)], cwd=ROOT, check=True,
-                         capture_output=True, text=True, env={**os.environ, "PYTHONHASHSEED": "0"})
+    out = subprocess.run(
+        [sys.executable, __file__, "--child", str(n)],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONHASHSEED": "0"},
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -57,14 +64,18 @@ def main(argv=None) -> int:
         medians[n]["total"] = statistics.median(r["total"] for r in runs)
 
     width = 12
-    print(f"derive_model(n), median of {args.repeats} fresh runs, ms "
-          f"({os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f})")
+    print(
+        f"derive_model(n), median of {args.repeats} fresh runs, ms "
+        f"({os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f})"
+    )
     print(f"{'stage':<16s}" + "".join(f"{f'n = {n}':>{width}s}" for n in args.links))
     for name in stage_names + ["total"]:
         print(f"{name:<16s}" + "".join(f"{medians[n][name] * 1e3:>{width}.1f}" for n in args.links))
     base = medians[args.links[0]]["total"]
-    print(f"{'ratio to n=' + str(args.links[0]):<16s}" + "".join(f"{medians[n]['total'] / base:>{width}.2f}"
-                                                                 for n in args.links))
+    print(
+        f"{'ratio to n=' + str(args.links[0]):<16s}"
+        + "".join(f"{medians[n]['total'] / base:>{width}.2f}" for n in args.links)
+    )
     return 0
 
 

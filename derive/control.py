@@ -8,6 +8,7 @@ Each law that the report writes without gravity compensation but simulates
 with it (2.3.4, 2.5.7) adds g(q) explicitly, so the function does what its
 task needs; see docs/errata.md.
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -45,8 +46,7 @@ def complete_control(tau_impedance, projector, d_null, dq, tau_avoid) -> sp.Matr
     return tau_impedance + nullspace_damping(projector, d_null, dq) + projector * tau_avoid
 
 
-def operational_space_control(jt, jt_dot_dq, m, c_dq, g, friction_dq, x, dx, x_d, k_t, d_t, lam,
-                              tau_null) -> sp.Matrix:
+def operational_space_control(jt, jt_dot_dq, m, c_dq, g, friction_dq, x, dx, x_d, k_t, d_t, lam, tau_null) -> sp.Matrix:
     """tau = Jt^T Lambda (F - Jt' dq + Jt M^-1 (C dq + B dq)) + g + tau_null (extension, not in the report).
 
     Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1 is the task-space inertia and F the
@@ -55,6 +55,6 @@ def operational_space_control(jt, jt_dot_dq, m, c_dq, g, friction_dq, x, dx, x_d
     does in the dynamically consistent nullspace (J M^-1 N = 0): the TCP is
     decoupled from the self-motion, which the report's 2.5.7 is not (erratum 12).
     """
-    minv_jt, task_inertia = task_space_inertia(jt, m, lam)     # M^-1 Jt^T (n x 2), Lambda
+    minv_jt, task_inertia = task_space_inertia(jt, m, lam)  # M^-1 Jt^T (n x 2), Lambda
     accel = cartesian_force(x, dx, x_d, k_t, d_t) - jt_dot_dq + minv_jt.T * (c_dq + friction_dq)
     return jt.T * (task_inertia * accel) + g + tau_null

@@ -18,6 +18,7 @@ for the order of magnitude that the policy needs.
 Policy: over WARN_SECONDS one warning line, then the run; over REFUSE_SECONDS
 one error line and exit status 2 before any work, unless --allow-slow.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,14 +28,14 @@ WARN_SECONDS = 60.0
 REFUSE_SECONDS = 600.0
 
 # (a, b, c) of log(seconds) = a n^2 + b n + c, from the table in docs/derivation_cost.md.
-DERIVE_ONLY = (0.08820, -0.006440, -0.8097)          # python -m derive --robot FILE
-DERIVE_AND_GENERATE = (0.1166, -0.02265, 0.8545)      # python -m derive --robot FILE --out DIR
+DERIVE_ONLY = (0.08820, -0.006440, -0.8097)  # python -m derive --robot FILE
+DERIVE_AND_GENERATE = (0.1166, -0.02265, 0.8545)  # python -m derive --robot FILE --out DIR
 
 
 def estimate_seconds(links: int, generate: bool = True) -> float:
     """Estimated wall time of `python -m derive` for an n-link planar robot, with or without --out."""
     a, b, c = DERIVE_AND_GENERATE if generate else DERIVE_ONLY
-    return math.exp(min(a * links * links + b * links + c, 700.0))     # no overflow for absurd n
+    return math.exp(min(a * links * links + b * links + c, 700.0))  # no overflow for absurd n
 
 
 def _duration(seconds: float) -> str:
@@ -53,8 +54,11 @@ def admit(robot, generate: bool, allow_slow: bool, stream=None) -> bool:
     what = "derivation and generation" if generate else "derivation"
     estimate = f"{robot.source}: links: {robot.dof} links: {what} estimated {_duration(seconds)}"
     if seconds > REFUSE_SECONDS and not allow_slow:
-        print(f"error: {estimate}, over the {REFUSE_SECONDS:.0f} s limit (docs/derivation_cost.md); "
-              f"pass --allow-slow to run it anyway", file=stream)
+        print(
+            f"error: {estimate}, over the {REFUSE_SECONDS:.0f} s limit (docs/derivation_cost.md); "
+            f"pass --allow-slow to run it anyway",
+            file=stream,
+        )
         return False
     if seconds > WARN_SECONDS:
         print(f"warning: {estimate} (docs/derivation_cost.md)", file=stream, flush=True)

@@ -5,6 +5,7 @@ M(q) is the Hessian of T in q dot; C(q, q dot) comes from the Christoffel
 symbols of M; g(q) = dV/dq. The joint friction of the plant is not part of
 the rigid-body model (the simulator adds it).
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -26,7 +27,9 @@ def kinetic_energy(q: sp.Matrix, dq: sp.Matrix, p: RobotSymbols) -> sp.Expr:
     for i in range(p.n):
         j_com = com_position(q, p, i).jacobian(q)
         gram = planar_trigsimp_matrix(j_com.T * j_com)
-        t += sp.Rational(1, 2) * p.mass[i] * (dq.T * gram * dq)[0] + sp.Rational(1, 2) * p.inertia[i] * theta_dot[i] ** 2
+        t += (
+            sp.Rational(1, 2) * p.mass[i] * (dq.T * gram * dq)[0] + sp.Rational(1, 2) * p.inertia[i] * theta_dot[i] ** 2
+        )
     return sp.expand(t)
 
 
@@ -49,8 +52,10 @@ def christoffel(m: sp.Matrix, q: sp.Matrix) -> list[list[list[sp.Expr]]]:
     """c[i][j][k] = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k)."""
     n = q.rows
     dm = [m.diff(qi) for qi in q]
-    return [[[sp.expand(sp.Rational(1, 2) * (dm[i][k, j] + dm[j][k, i] - dm[k][i, j]))
-              for k in range(n)] for j in range(n)] for i in range(n)]
+    return [
+        [[sp.expand(sp.Rational(1, 2) * (dm[i][k, j] + dm[j][k, i] - dm[k][i, j])) for k in range(n)] for j in range(n)]
+        for i in range(n)
+    ]
 
 
 def coriolis_matrix(m: sp.Matrix, q: sp.Matrix, dq: sp.Matrix) -> sp.Matrix:

@@ -3,6 +3,7 @@
 A matrix square root has no useful closed form in the robot parameters, so
 these act on a numeric M(q0) from the generated model.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,7 +14,7 @@ def _spd_power(a: np.ndarray, power: float) -> np.ndarray:
     w, v = np.linalg.eigh((a + a.T) / 2)
     if np.any(w <= 0):
         raise ValueError(f"matrix is not positive definite (eigenvalues {w})")
-    return (v * w ** power) @ v.T
+    return (v * w**power) @ v.T
 
 
 def damping_sqrt_design(m0: np.ndarray, k_p: np.ndarray, zeta: float) -> np.ndarray:

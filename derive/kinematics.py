@@ -5,6 +5,7 @@ is the tip of the last link; its pose is [x, y, phi] with phi the last
 absolute angle. Jacobians are obtained by differentiating the pose, never
 typed in.
 """
+
 from __future__ import annotations
 
 import sympy as sp

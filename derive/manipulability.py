@@ -11,6 +11,7 @@ while m < m_threshold. For eps = 0 this is the report's U = 1/2 k_s p^2 with
 p = 1/m. Regularising m^2 (>= 0 for every q) rather than sin^3 q2 keeps the
 torque finite for both signs of sin q2 (docs/errata.md erratum 5).
 """
+
 from __future__ import annotations
 
 from itertools import combinations
@@ -23,13 +24,14 @@ from .symbols import RobotSymbols
 
 def jacobian_minors(jt: sp.Matrix) -> dict[tuple[int, int], sp.Expr]:
     """2 x 2 minors det(J[:, (j, k)]) of the translational Jacobian, j < k."""
-    return {(j, k): planar_trigsimp(jt[0, j] * jt[1, k] - jt[0, k] * jt[1, j])
-            for j, k in combinations(range(jt.cols), 2)}
+    return {
+        (j, k): planar_trigsimp(jt[0, j] * jt[1, k] - jt[0, k] * jt[1, j]) for j, k in combinations(range(jt.cols), 2)
+    }
 
 
 def manipulability_squared(jt: sp.Matrix) -> sp.Expr:
     """det(J J^T) by Cauchy-Binet: the sum of squared 2 x 2 minors."""
-    return sp.Add(*[minor ** 2 for minor in jacobian_minors(jt).values()])
+    return sp.Add(*[minor**2 for minor in jacobian_minors(jt).values()])
 
 
 def manipulability(jt: sp.Matrix) -> sp.Expr:
@@ -49,13 +51,13 @@ def manipulability_report(q: sp.Matrix, p: RobotSymbols) -> sp.Expr:
 
 def regularised_gradient(m_squared: sp.Expr, q: sp.Matrix, eps: sp.Symbol) -> sp.Matrix:
     """d/dq sqrt(m^2 + eps^2): equals dm/dq for eps = 0 away from m = 0, finite for eps > 0."""
-    smooth = sp.sqrt(m_squared + eps ** 2)
+    smooth = sp.sqrt(m_squared + eps**2)
     return sp.Matrix([smooth.diff(qi) for qi in q])
 
 
 def avoidance_potential(m_squared: sp.Expr, k_s: sp.Symbol, m_threshold: sp.Symbol, eps: sp.Symbol) -> sp.Expr:
     """U = 1/2 k_s / (m^2 + eps) where m < m_threshold, else 0."""
-    return sp.Piecewise((sp.Rational(1, 2) * k_s / (m_squared + eps), m_squared < m_threshold ** 2), (0, True))
+    return sp.Piecewise((sp.Rational(1, 2) * k_s / (m_squared + eps), m_squared < m_threshold**2), (0, True))
 
 
 def avoidance_torque(potential: sp.Expr, q: sp.Matrix) -> sp.Matrix:

@@ -6,6 +6,7 @@ sum of squared minors + lam^2 tr(J J^T) + lam^4, a sum of non-negative terms,
 so it stays positive in floating point at every configuration when lam > 0.
 For lam = 0 these are the exact expressions of Problems 2.5.1 and 2.5.2.
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -21,8 +22,8 @@ def _inverse_2x2(a: sp.Matrix, det: sp.Expr) -> sp.Matrix:
 def pseudo_inverse(jt: sp.Matrix, lam: sp.Symbol) -> sp.Matrix:
     """J+ = J^T (J J^T + lam^2 I)^-1, n x 2 (damped least squares for lam > 0)."""
     gram = (jt * jt.T).applyfunc(sp.expand)
-    damped = gram + lam ** 2 * sp.eye(2)
-    det = manipulability_squared(jt) + lam ** 2 * gram.trace() + lam ** 4
+    damped = gram + lam**2 * sp.eye(2)
+    det = manipulability_squared(jt) + lam**2 * gram.trace() + lam**4
     return jt.T * _inverse_2x2(damped, det)
 
 
@@ -33,8 +34,8 @@ def projector_static(jt: sp.Matrix, j_pinv: sp.Matrix) -> sp.Matrix:
 
 def task_space_inertia(jt: sp.Matrix, m: sp.Matrix, lam: sp.Symbol) -> tuple[sp.Matrix, sp.Matrix]:
     """(M^-1 J^T, Lambda) with Lambda = (J M^-1 J^T + lam^2 I)^-1, the task-space inertia for lam = 0."""
-    minv_jt = symbolic_solve(m, jt.T, symmetric=True)          # M^-1 J^T, n x 2
-    lam_inv = jt * minv_jt + lam ** 2 * sp.eye(2)                # J M^-1 J^T + lam^2 I
+    minv_jt = symbolic_solve(m, jt.T, symmetric=True)  # M^-1 J^T, n x 2
+    lam_inv = jt * minv_jt + lam**2 * sp.eye(2)  # J M^-1 J^T + lam^2 I
     det = lam_inv[0, 0] * lam_inv[1, 1] - lam_inv[0, 1] * lam_inv[1, 0]
     return minv_jt, _inverse_2x2(lam_inv, det)
 

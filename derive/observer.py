@@ -7,6 +7,7 @@ and integrates with the step dt (explicit Euler, the rate of the controller):
     tau_hat <- K_I (p(q, dq) - sigma)
 The report writes C dq where the momentum dynamics require C^T dq (erratum 3).
 """
+
 from __future__ import annotations
 
 import sympy as sp

@@ -9,6 +9,7 @@ derivation can fold them without rounding. Every rule is listed in
 docs/input_rules.md; every problem is one line ``FILE: FIELD: PROBLEM``
 through :class:`RobotFileError`.
 """
+
 from __future__ import annotations
 
 import keyword
@@ -36,15 +37,16 @@ MAX_NAME = 64
 # the project depends on (pyproject.toml), a standard-library module, or this project's own.
 GENERATED_MODULE_SUFFIXES = ("", "_c", "_casadi")
 IMPORTED_MODULES = frozenset({"numpy", "casadi", "cffi", "pycparser"})
-DEPENDENCY_MODULES = frozenset({"sympy", "scipy", "matplotlib", "jinja2", "yaml", "mpmath", "pytest",
-                                "hypothesis", "pinocchio", "mujoco"})
+DEPENDENCY_MODULES = frozenset(
+    {"sympy", "scipy", "matplotlib", "jinja2", "yaml", "mpmath", "pytest", "hypothesis", "pinocchio", "mujoco"}
+)
 PROJECT_PACKAGES = frozenset({"derive", "sim", "firmware", "armgen", "tests", "benchmarks", "generated"})
 # Every non-zero value's magnitude lies in [1e-9, 1e9]: then it, and any product of up
 # to four values (m l^2 g, m l1 l2 ...: 1e-36 .. 1e36), is a normal number in float
 # (FLT_MIN 1.2e-38, FLT_MAX 3.4e38) as well as in double. docs/input_rules.md says
 # what this does not cover (the float build's forward dynamics squares M's entries).
 MAGNITUDE = (Fraction(1, 10**9), Fraction(10**9))
-MAX_DIGITS = 1000              # significant digits of one decimal (exact, but bounded work)
+MAX_DIGITS = 1000  # significant digits of one decimal (exact, but bounded work)
 _C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _DECIMAL = re.compile(r"\s*([-+]?)(\d*)(?:\.(\d*))?(?:[eE]([-+]?\d+))?\s*\Z", re.ASCII)
 _RATIO = re.compile(r"\s*([^/]*?)\s*/\s*([^/]*?)\s*\Z")
@@ -79,7 +81,7 @@ def _decimal(path, field: str, text: str, shown: str) -> Fraction:
     """The exact value of a decimal text such as "-1.25e-3", with bounded work."""
     m = _DECIMAL.match(text)
     if not m or not (m.group(2) or m.group(3)):
-        raise RobotFileError(path, field, f"expected a number or a ratio such as \"1/3\", got {shown}")
+        raise RobotFileError(path, field, f'expected a number or a ratio such as "1/3", got {shown}')
     sign, whole, frac, exp = m.group(1), m.group(2), m.group(3) or "", m.group(4) or "0"
     digits = (whole + frac).lstrip("0")
     if not digits:
@@ -87,9 +89,12 @@ def _decimal(path, field: str, text: str, shown: str) -> Fraction:
     if len(digits) > MAX_DIGITS:
         raise RobotFileError(path, field, f"{shown} has {len(digits)} significant digits; at most {MAX_DIGITS}")
     # About 10^order; |exponent| of 7 digits or more is never converted (it is far beyond every range).
-    order = (10**7 if not exp.startswith("-") else -10**7) if len(exp.lstrip("+-")) > 6 else \
-        int(exp) - len(frac) + len(digits) - 1
-    if order > 400 or order < -400:      # beyond double's range either way: no need to hold it exactly
+    order = (
+        (10**7 if not exp.startswith("-") else -(10**7))
+        if len(exp.lstrip("+-")) > 6
+        else int(exp) - len(frac) + len(digits) - 1
+    )
+    if order > 400 or order < -400:  # beyond double's range either way: no need to hold it exactly
         value = Fraction(10**401) if order > 0 else Fraction(1, 10**401)
     else:
         value = Fraction(int(digits)) * Fraction(10) ** (int(exp) - len(frac))
@@ -101,18 +106,17 @@ def _exact(path, field: str, value) -> Fraction:
     shown = short_repr(value)
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise RobotFileError(path, field, f"expected a number, got {kind(value)} {shown}")
-    if isinstance(value, Real):             # read from a file: exact from the text as written
+    if isinstance(value, Real):  # read from a file: exact from the text as written
         if value.text.lstrip("+-").lower() in (".inf", ".nan"):
             raise RobotFileError(path, field, f"must be finite, got {shown}")
         exact = _decimal(path, field, value.text, shown)
-    elif isinstance(value, float):          # given from Python: its shortest round-tripping decimal
+    elif isinstance(value, float):  # given from Python: its shortest round-tripping decimal
         if value != value or value in (float("inf"), float("-inf")):
             raise RobotFileError(path, field, f"must be finite, got {shown}")
         exact = Fraction(repr(value))
     elif isinstance(value, int):
         exact = Fraction(value)
-    elif _RATIO.match(value):
-        ratio = _RATIO.match(value)
+    elif (ratio := _RATIO.match(value)) is not None:
         num = _decimal(path, field, ratio.group(1), shown)
         den = _decimal(path, field, ratio.group(2), shown)
         if den == 0:
@@ -139,9 +143,13 @@ def _check_magnitude(path, field: str, value: Fraction, shown: str) -> None:
         why = "it is not a normal float (FLT_MIN 1.2e-38)"
     else:
         why = "out of range"
-    raise RobotFileError(path, field, f"{shown}: {why}; a non-zero value must have a magnitude in [1e-9, 1e9], so "
-                                      "that it and products of up to four values (m l^2 g) stay normal numbers in "
-                                      "the float build (FLT_MIN 1.2e-38, FLT_MAX 3.4e38)")
+    raise RobotFileError(
+        path,
+        field,
+        f"{shown}: {why}; a non-zero value must have a magnitude in [1e-9, 1e9], so "
+        "that it and products of up to four values (m l^2 g) stay normal numbers in "
+        "the float build (FLT_MIN 1.2e-38, FLT_MAX 3.4e38)",
+    )
 
 
 def _check_keys(path, where: str, mapping: dict, keys: tuple[str, ...]) -> None:
@@ -157,8 +165,12 @@ def _check_name(path, name) -> str:
     if not isinstance(name, str):
         raise RobotFileError(path, "name", f"must be a valid C identifier, got {kind(name)} {short_repr(name)}")
     if len(name) > MAX_NAME:
-        raise RobotFileError(path, "name", f"{short_repr(name)} is longer than {MAX_NAME} characters (it prefixes "
-                                           "every generated C identifier and names the generated modules)")
+        raise RobotFileError(
+            path,
+            "name",
+            f"{short_repr(name)} is longer than {MAX_NAME} characters (it prefixes "
+            "every generated C identifier and names the generated modules)",
+        )
     if not _C_IDENTIFIER.match(name):
         raise RobotFileError(path, "name", f"must be a valid C identifier, got {short_repr(name)}")
     if name.startswith("_"):
@@ -170,26 +182,45 @@ def _check_name(path, name) -> str:
     if keyword.iskeyword(name):
         raise RobotFileError(path, "name", f"{name!r} is a Python keyword (the name is also the generated module's)")
     for module in (name + suffix for suffix in GENERATED_MODULE_SUFFIXES):
-        owner = ("a standard-library module" if module in sys.stdlib_module_names else
-                 "a module the generated code imports" if module in IMPORTED_MODULES else
-                 "a package this project depends on" if module in DEPENDENCY_MODULES else
-                 "one of this project's packages" if module in PROJECT_PACKAGES else None)
+        owner = (
+            "a standard-library module"
+            if module in sys.stdlib_module_names
+            else "a module the generated code imports"
+            if module in IMPORTED_MODULES
+            else "a package this project depends on"
+            if module in DEPENDENCY_MODULES
+            else "one of this project's packages"
+            if module in PROJECT_PACKAGES
+            else None
+        )
         if owner:
-            raise RobotFileError(path, "name", f"the generated module {module!r} would shadow {module!r}, {owner}; "
-                                               "choose another name")
+            raise RobotFileError(
+                path, "name", f"the generated module {module!r} would shadow {module!r}, {owner}; choose another name"
+            )
     return name
 
 
 def _singular_link(path, i: int, n: int) -> None:
     """A link whose com is on its joint and whose inertia is 0 gives joint i+1 none of its own mass to move."""
-    what = (f"links[{i}]", f"com 0 and inertia 0 put all of link {i + 1}'s mass on joint {i + 1}'s axis with no "
-            f"rotational inertia, so a torque at joint {i + 1} moves none of this link's mass")
+    what = (
+        f"links[{i}]",
+        f"com 0 and inertia 0 put all of link {i + 1}'s mass on joint {i + 1}'s axis with no "
+        f"rotational inertia, so a torque at joint {i + 1} moves none of this link's mass",
+    )
     if i == n - 1:
-        raise RobotFileError(path, what[0], what[1] + f": the last row of M(q) is zero and M(q) is singular at "
-                                                      "every configuration (give com > 0 or inertia > 0)")
-    raise RobotFileError(path, what[0], what[1] + ": M(q) is then invertible only through the links beyond it and "
-                                                  "is singular where they cannot make up for it (e.g. point-mass "
-                                                  "links with the arm stretched); give com > 0 or inertia > 0")
+        raise RobotFileError(
+            path,
+            what[0],
+            what[1] + ": the last row of M(q) is zero and M(q) is singular at "
+            "every configuration (give com > 0 or inertia > 0)",
+        )
+    raise RobotFileError(
+        path,
+        what[0],
+        what[1] + ": M(q) is then invertible only through the links beyond it and "
+        "is singular where they cannot make up for it (e.g. point-mass "
+        "links with the arm stretched); give com > 0 or inertia > 0",
+    )
 
 
 def parse_robot(data, path="<memory>") -> Robot:
@@ -231,8 +262,9 @@ def parse_robot(data, path="<memory>") -> Robot:
         if v["com"] == 0 and v["inertia"] == 0:
             _singular_link(path, i, len(links))
         parsed.append(Link(**{k: sp.Rational(x.numerator, x.denominator) for k, x in v.items()}))
-    return Robot(name=name, gravity=sp.Rational(gravity.numerator, gravity.denominator), links=tuple(parsed),
-                 source=str(path))
+    return Robot(
+        name=name, gravity=sp.Rational(gravity.numerator, gravity.denominator), links=tuple(parsed), source=str(path)
+    )
 
 
 def load_robot(path) -> Robot:

@@ -5,6 +5,7 @@ joint angles. Expanding, rewriting sin^2 as 1 - cos^2 (TR5) and folding
 products back into sums and differences of angles (TR10i) reaches the compact
 textbook form in milliseconds, where a general ``simplify`` takes minutes.
 """
+
 from __future__ import annotations
 
 import sympy as sp

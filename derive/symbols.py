@@ -3,6 +3,7 @@
 All symbols are real; lengths, masses and gravity are positive, which lets
 SymPy fold |l1 l2| and sqrt(l^2) without case splits.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,16 +20,19 @@ def vector(name: str, n: int, **assumptions) -> sp.Matrix:
 
 def matrix(name: str, rows: int, cols: int, symmetric: bool = False) -> sp.Matrix:
     """rows x cols matrix of symbols name_i_j (1-based); symmetric shares i<=j."""
+
     def entry(i, j):
         if symmetric and i > j:
             i, j = j, i
         return sp.Symbol(f"{name}_{i + 1}_{j + 1}", real=True)
+
     return sp.Matrix(rows, cols, entry)
 
 
 @dataclass(frozen=True)
 class RobotSymbols:
     """Symbolic robot parameters of an n-link planar arm."""
+
     n: int
     length: tuple[sp.Symbol, ...]
     mass: tuple[sp.Symbol, ...]
@@ -37,7 +41,7 @@ class RobotSymbols:
     gravity: sp.Symbol
 
     @classmethod
-    def for_dof(cls, n: int) -> "RobotSymbols":
+    def for_dof(cls, n: int) -> RobotSymbols:
         pos = dict(real=True, positive=True)
         return cls(
             n=n,
@@ -72,11 +76,12 @@ class RobotSymbols:
 @dataclass(frozen=True)
 class State:
     """Joint-space state symbols: q, dq (q dot), ddq, tau."""
+
     q: sp.Matrix
     dq: sp.Matrix
     ddq: sp.Matrix
     tau: sp.Matrix
 
     @classmethod
-    def for_dof(cls, n: int) -> "State":
+    def for_dof(cls, n: int) -> State:
         return cls(q=vector("q", n), dq=vector("dq", n), ddq=vector("ddq", n), tau=vector("tau", n))

@@ -7,6 +7,7 @@ checks make sure the bound belongs to the code that ran: the host's double
 results must agree with the bound's own exact evaluation far inside the
 bound, and both runs must print the same steps and labels.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -17,11 +18,11 @@ from .outputs import DriverOutput
 from .rounding_bound import LabelBound
 
 # The host's double error is 2^-29 of the float bound; allow it on top.
-HOST_SHARE = 2.0 ** -20
+HOST_SHARE = 2.0**-20
 # Host vs the bound's exact tree evaluation (both double): must agree to a
 # small fraction of the float bound, else the bound is for another function.
 HOST_CONSISTENCY = 1e-3
-DOUBLE_NOISE = 1e-12          # absolute slack for entries whose float bound is ~0
+DOUBLE_NOISE = 1e-12  # absolute slack for entries whose float bound is ~0
 
 
 @dataclass
@@ -29,7 +30,7 @@ class LabelResult:
     label: str
     entries: int = 0
     max_abs_error: float = 0.0
-    max_ratio: float = 0.0               # max |fw - host| / bound over entries with bound > 0
+    max_ratio: float = 0.0  # max |fw - host| / bound over entries with bound > 0
     worst: str = ""
     ambiguous_steps: int = 0
     failures: list[str] = field(default_factory=list)
@@ -39,7 +40,7 @@ class LabelResult:
 class Comparison:
     origin: str
     labels: dict[str, LabelResult]
-    problems: list[str]                  # structural problems (missing lines, headers)
+    problems: list[str]  # structural problems (missing lines, headers)
 
     @property
     def failures(self) -> list[str]:
@@ -61,8 +62,9 @@ def _describe(label, step, i, fw, host, bound) -> str:
     return f"{label} step {step} entry {i}: firmware {fw!r} host {host!r} |diff| {abs(fw - host):.3g} bound {bound:.3g}"
 
 
-def compare_runs(fw: DriverOutput, host: DriverOutput, bounds: dict[str, LabelBound],
-                 max_failures_per_label: int = 5) -> Comparison:
+def compare_runs(
+    fw: DriverOutput, host: DriverOutput, bounds: dict[str, LabelBound], max_failures_per_label: int = 5
+) -> Comparison:
     problems = []
     for key in ("robot", "dof", "steps"):
         if fw.header.get(key) != host.header.get(key):
@@ -90,8 +92,10 @@ def compare_runs(fw: DriverOutput, host: DriverOutput, bounds: dict[str, LabelBo
         steps_h, vh = host.series(label)
         steps_f, vf = fw.series(label)
         if not (np.array_equal(steps_h, b.steps) and np.array_equal(steps_f, b.steps)):
-            problems.append(f"{label}: steps differ between host ({steps_h.size}), firmware ({steps_f.size}) "
-                            f"and bound ({b.steps.size})")
+            problems.append(
+                f"{label}: steps differ between host ({steps_h.size}), firmware ({steps_f.size}) "
+                f"and bound ({b.steps.size})"
+            )
             continue
         if vh.shape != b.values.shape or vf.shape != b.values.shape:
             problems.append(f"{label}: widths differ: host {vh.shape}, firmware {vf.shape}, bound {b.values.shape}")
@@ -109,14 +113,18 @@ def compare_runs(fw: DriverOutput, host: DriverOutput, bounds: dict[str, LabelBo
         host_dev = np.abs(vh - b.values)
         bad = ~(host_dev <= HOST_CONSISTENCY * b.bounds + DOUBLE_NOISE * np.maximum(1.0, np.abs(b.values)))
         for k, i in zip(*np.nonzero(bad)):
-            fail(f"{label} step {b.steps[k]} entry {i}: host double {vh[k, i]!r} differs from the "
-                 f"derivation's value {b.values[k, i]!r} by {host_dev[k, i]:.3g} (float bound {b.bounds[k, i]:.3g})")
+            fail(
+                f"{label} step {b.steps[k]} entry {i}: host double {vh[k, i]!r} differs from the "
+                f"derivation's value {b.values[k, i]!r} by {host_dev[k, i]:.3g} (float bound {b.bounds[k, i]:.3g})"
+            )
         # 2. the firmware within the rounding bound of the host
         diff = np.abs(vf - vh)
         unbounded = ~np.isfinite(b.bounds)
         for k, i in zip(*np.nonzero(unbounded)):
-            fail(f"{label} step {b.steps[k]} entry {i}: rounding bound is unbounded (a denominator's error "
-                 f"reaches its value): the float result cannot be vouched for")
+            fail(
+                f"{label} step {b.steps[k]} entry {i}: rounding bound is unbounded (a denominator's error "
+                f"reaches its value): the float result cannot be vouched for"
+            )
         limit = b.bounds * (1.0 + HOST_SHARE) + DOUBLE_NOISE * np.abs(vh) * HOST_SHARE
         bad = ~(diff <= limit) & ~unbounded
         for k, i in zip(*np.nonzero(bad)):
@@ -128,6 +136,8 @@ def compare_runs(fw: DriverOutput, host: DriverOutput, bounds: dict[str, LabelBo
                 ratio = np.where(b.bounds > 0, diff / b.bounds, np.where(diff > 0, np.inf, 0.0))
             k, i = np.unravel_index(np.argmax(np.where(finite, ratio, -1.0)), ratio.shape)
             res.max_ratio = float(ratio[k, i])
-            res.worst = (f"step {b.steps[k]} entry {i}: |diff| {diff[k, i]:.3g} of bound {b.bounds[k, i]:.3g} "
-                         f"(value {vh[k, i]:.6g})")
+            res.worst = (
+                f"step {b.steps[k]} entry {i}: |diff| {diff[k, i]:.3g} of bound {b.bounds[k, i]:.3g} "
+                f"(value {vh[k, i]:.6g})"
+            )
     return Comparison(origin=fw.origin, labels=results, problems=problems)

@@ -11,6 +11,7 @@
   empty region (the markers' own two instructions), over every recorded step,
   with the share executed inside the runtime library.
 """
+
 from __future__ import annotations
 
 import re
@@ -23,19 +24,24 @@ import numpy as np
 from .linkmap import InputSection, read_link_map
 
 TARGETS = {"text_bytes": 16 * 1024, "stack_bytes": 1024, "step_instructions": 2000}
-# What a controller firmware links: the complete law, the observer, the parameters.
-# What a controller built like the driver's step links (plus the driver's own joint_trig loop).
-CONTROLLER_SET = ("complete_control_sc", "observer_init", "observer_step_sc", "params_default")
+
+
+def controller_set(controller: str) -> tuple[str, ...]:
+    """What a controller built like the driver's step links (plus the driver's own joint_trig loop):
+    the step's law (its _sc entry), the observer, the parameters."""
+    return (controller, "observer_init", "observer_step_sc", "params_default")
+
+
 CLOCK_HZ = 168e6
 LOOP_HZ = 10e3
 
 
 def _function_of(section: InputSection, robot: str) -> str | None:
     prefix = f".text.{robot}_"
-    return section.name[len(prefix):] if section.name.startswith(prefix) else None
+    return section.name[len(prefix) :] if section.name.startswith(prefix) else None
 
 
-def size_figures(variant_dir: Path, robot: str, generated_object: Path) -> dict:
+def size_figures(variant_dir: Path, robot: str, generated_object: Path, controller: str) -> dict:
     closure = read_link_map(variant_dir / "model_closure.map")
     linked = read_link_map(variant_dir / "firmware.map")
     obj = Path(generated_object).resolve()
@@ -57,8 +63,9 @@ def size_figures(variant_dir: Path, robot: str, generated_object: Path) -> dict:
             members[s.member] += s.size
         else:
             raise ValueError(f"{variant_dir / 'model_closure.map'}: unexpected input {s.origin}")
-    in_firmware = sorted({fn for s in linked if s.library is None and Path(s.origin).resolve() == obj
-                          and (fn := _function_of(s, robot))})
+    in_firmware = sorted(
+        {fn for s in linked if s.library is None and Path(s.origin).resolve() == obj and (fn := _function_of(s, robot))}
+    )
     image = defaultdict(lambda: defaultdict(int))
     for s in linked:
         if s.column is None:
@@ -74,14 +81,16 @@ def size_figures(variant_dir: Path, robot: str, generated_object: Path) -> dict:
         "generated_all": dict(generated),
         "generated_functions": len(per_function),
         "per_function_text": per_function,
-        "controller_set_text": sum(per_function.get(fn, 0) for fn in CONTROLLER_SET),
+        "controller": controller,
+        "controller_set_text": sum(per_function.get(fn, 0) for fn in controller_set(controller)),
         "firmware_set_text": sum(per_function[fn] for fn in in_firmware),
         "firmware_set_functions": len(in_firmware),
         "runtime_library": dict(library),
         "runtime_members": dict(sorted(members.items(), key=lambda kv: -kv[1])),
         "image": {k: dict(v) for k, v in image.items()},
-        "size_tool": arm_size([variant_dir / generated_object.name, variant_dir / "model_closure.elf",
-                               variant_dir / "firmware.elf"]),
+        "size_tool": arm_size(
+            [variant_dir / generated_object.name, variant_dir / "model_closure.elf", variant_dir / "firmware.elf"]
+        ),
     }
 
 
@@ -102,7 +111,7 @@ def stack_usage_file(path: Path, robot: str) -> dict[str, tuple[int, str]]:
             raise ValueError(f"{path}: line {lineno}: not a -fstack-usage line: {line!r}")
         fn = m.group("fn")
         if fn.startswith(f"{robot}_"):
-            result[fn[len(robot) + 1:]] = (int(m.group("bytes")), m.group("kind"))
+            result[fn[len(robot) + 1 :]] = (int(m.group("bytes")), m.group("kind"))
     return result
 
 
@@ -111,14 +120,18 @@ def stack_figures(variant_dir: Path, robot: str, measured: dict[str, int]) -> di
     deepest_static = max(frames.items(), key=lambda kv: kv[1][0])
     measured_fns = {k: v for k, v in measured.items() if k != "empty"}
     deepest_measured = max(measured_fns.items(), key=lambda kv: kv[1]) if measured_fns else ("-", 0)
-    return {"static_frames": {k: v[0] for k, v in frames.items()},
-            "not_static": sorted(k for k, v in frames.items() if v[1] != "static"),
-            "deepest_static": deepest_static[0], "deepest_static_bytes": deepest_static[1][0],
-            "measured": measured_fns,
-            "deepest_measured": deepest_measured[0], "deepest_measured_bytes": deepest_measured[1]}
+    return {
+        "static_frames": {k: v[0] for k, v in frames.items()},
+        "not_static": sorted(k for k, v in frames.items() if v[1] != "static"),
+        "deepest_static": deepest_static[0],
+        "deepest_static_bytes": deepest_static[1][0],
+        "measured": measured_fns,
+        "deepest_measured": deepest_measured[0],
+        "deepest_measured_bytes": deepest_measured[1],
+    }
 
 
-def instruction_figures(region_labels: list[tuple[int, str]], counts, in_runtime) -> dict:
+def instruction_figures(region_labels: list[tuple[int, str]], counts, in_runtime, controller: str) -> dict:
     """Per label: median/min/max instructions (markers' cost removed) and the runtime-library share."""
     if len(region_labels) != len(counts):
         raise ValueError(f"{len(region_labels)} regions printed but {len(counts)} counted")
@@ -135,25 +148,35 @@ def instruction_figures(region_labels: list[tuple[int, str]], counts, in_runtime
     # observer_step_sc alone: the full step minus its other two parts, each
     # measured on the same inputs (deterministic code, identical counts)
     for (step, lab), (c, r) in sorted(by_step.items()):
-        parts = [(step, "joint_trig"), (step, "complete_control_sc")]
+        parts = [(step, "joint_trig"), (step, controller)]
         if lab == "control_step" and all(p in by_step for p in parts):
-            per["observer_step_sc (derived)"].append((c - sum(by_step[p][0] for p in parts),
-                                                      r - sum(by_step[p][1] for p in parts)))
+            per["observer_step_sc (derived)"].append(
+                (c - sum(by_step[p][0] for p in parts), r - sum(by_step[p][1] for p in parts))
+            )
     out = {}
     for lab, values in per.items():
         total = np.array([v[0] for v in values])
         runtime = np.array([v[1] for v in values])
-        out[lab] = {"median": float(np.median(total)), "min": int(total.min()), "max": int(total.max()),
-                    "runtime_median": float(np.median(runtime)), "calls": int(total.size),
-                    "per_call": total.tolist()}
+        out[lab] = {
+            "median": float(np.median(total)),
+            "min": int(total.min()),
+            "max": int(total.max()),
+            "runtime_median": float(np.median(runtime)),
+            "calls": int(total.size),
+            "per_call": total.tolist(),
+        }
     return {"marker_overhead": overhead, "per_label": out}
 
 
 def format_figures(figs: dict[str, dict]) -> str:
     """figs: variant -> {"size", "stack", "instructions"}; a plain-text table for `make firmware`."""
     t = TARGETS
-    lines = ["", "Firmware figures (Cortex-M4F, arm-none-eabi-gcc -O2, float), parameters in the struct "
-             "(params) vs folded in as constants (folded):", ""]
+    lines = [
+        "",
+        "Firmware figures (Cortex-M4F, arm-none-eabi-gcc -O2, float), parameters in the struct "
+        "(params) vs folded in as constants (folded):",
+        "",
+    ]
     variants = list(figs)
     head = f"{'':46s}" + "".join(f"{v:>14s}" for v in variants)
     lines.append(head)
@@ -163,48 +186,77 @@ def format_figures(figs: dict[str, dict]) -> str:
 
     s = {v: figs[v]["size"] for v in variants}
     row("code size, text bytes (arm-none-eabi-size/map):", [""] * len(variants))
-    row(f"  generated code, all {s[variants[0]]['generated_functions']} functions",
-        [s[v]["generated_all"].get("text", 0) for v in variants])
-    row(f"  linked in this firmware ({s[variants[0]]['firmware_set_functions']} functions)",
-        [s[v]["firmware_set_text"] for v in variants])
-    row("  controller set: complete_control_sc + observer", [s[v]["controller_set_text"] for v in variants],
-        f"target <= {t['text_bytes']}")
+    row(
+        f"  generated code, all {s[variants[0]]['generated_functions']} functions",
+        [s[v]["generated_all"].get("text", 0) for v in variants],
+    )
+    row(
+        f"  linked in this firmware ({s[variants[0]]['firmware_set_functions']} functions)",
+        [s[v]["firmware_set_text"] for v in variants],
+    )
+    row(
+        f"  controller set: {s[variants[0]]['controller']} + observer",
+        [s[v]["controller_set_text"] for v in variants],
+        f"target <= {t['text_bytes']}",
+    )
     row("  runtime library it pulls in (libm, libc)", [s[v]["runtime_library"].get("text", 0) for v in variants])
-    row("  generated code data + bss", [s[v]["generated_all"].get("data", 0) + s[v]["generated_all"].get("bss", 0)
-                                         for v in variants])
-    row("  runtime library data + bss", [s[v]["runtime_library"].get("data", 0) + s[v]["runtime_library"].get("bss", 0)
-                                         for v in variants])
+    row(
+        "  generated code data + bss",
+        [s[v]["generated_all"].get("data", 0) + s[v]["generated_all"].get("bss", 0) for v in variants],
+    )
+    row(
+        "  runtime library data + bss",
+        [s[v]["runtime_library"].get("data", 0) + s[v]["runtime_library"].get("bss", 0) for v in variants],
+    )
     st = {v: figs[v]["stack"] for v in variants}
     row("stack bytes:", [""] * len(variants))
-    row("  deepest -fstack-usage frame (static)", [f"{st[v]['deepest_static_bytes']}" for v in variants],
-        f"({st[variants[0]]['deepest_static']})")
-    row("  deepest measured incl. libm (painted)", [f"{st[v]['deepest_measured_bytes']}" for v in variants],
-        f"({st[variants[0]]['deepest_measured']}); target <= {t['stack_bytes']}")
+    row(
+        "  deepest -fstack-usage frame (static)",
+        [f"{st[v]['deepest_static_bytes']}" for v in variants],
+        f"({st[variants[0]]['deepest_static']})",
+    )
+    row(
+        "  deepest measured incl. libm (painted)",
+        [f"{st[v]['deepest_measured_bytes']}" for v in variants],
+        f"({st[variants[0]]['deepest_measured']}); target <= {t['stack_bytes']}",
+    )
     ins = {v: figs[v]["instructions"]["per_label"] for v in variants}
     step = {v: ins[v]["control_step"] for v in variants}
     row("instructions per full controller step:", [""] * len(variants))
-    row("  median over the recorded steps", [f"{step[v]['median']:.0f}" for v in variants],
-        f"target <= {t['step_instructions']}")
+    row(
+        "  median over the recorded steps",
+        [f"{step[v]['median']:.0f}" for v in variants],
+        f"target <= {t['step_instructions']}",
+    )
     row("  min .. max", [f"{step[v]['min']}..{step[v]['max']}" for v in variants])
     row("  of which in libm (median)", [f"{step[v]['runtime_median']:.0f}" for v in variants])
-    row("  = loop budget used at 10 kHz, 168 MHz", [f"{step[v]['median'] * LOOP_HZ / CLOCK_HZ:.0%}" for v in variants],
-        "(if 1 instruction = 1 cycle)")
+    row(
+        "  = loop budget used at 10 kHz, 168 MHz",
+        [f"{step[v]['median'] * LOOP_HZ / CLOCK_HZ:.0%}" for v in variants],
+        "(if 1 instruction = 1 cycle)",
+    )
     lines.append("")
-    lines.append("per generated function: instructions per call, median (of which libm) | -fstack-usage frame | "
-                 "measured stack incl. libm | text bytes")
+    lines.append(
+        "per generated function: instructions per call, median (of which libm) | -fstack-usage frame | "
+        "measured stack incl. libm | text bytes"
+    )
     lines.append(f"  {'':30s}" + "".join(f"{v:>36s}" for v in variants))
     for lab in ins[variants[0]]:
         cells = []
         for v in variants:
             i = ins[v][lab]
-            fns = {"control_step": ("complete_control_sc", "observer_step_sc"),
-                   "observer_step_sc (derived)": ("observer_step_sc",)}.get(lab, (lab,))
+            fns = {
+                "control_step": (s[v]["controller"], "observer_step_sc"),
+                "observer_step_sc (derived)": ("observer_step_sc",),
+            }.get(lab, (lab,))
             frames = [st[v]["static_frames"][f] for f in fns if f in st[v]["static_frames"]]
             frame = max(frames) if frames else ""
             texts = [s[v]["per_function_text"][f] for f in fns if f in s[v]["per_function_text"]]
             text = sum(texts) if texts else ""
-            cells.append(f"{i['median']:>7.0f} ({i['runtime_median']:>4.0f}) | {frame!s:>4} | "
-                         f"{st[v]['measured'].get(lab, ''):>4} | {text!s:>5}")
+            cells.append(
+                f"{i['median']:>7.0f} ({i['runtime_median']:>4.0f}) | {frame!s:>4} | "
+                f"{st[v]['measured'].get(lab, ''):>4} | {text!s:>5}"
+            )
         lines.append(f"  {lab:30s}" + "".join(f"{c:>36s}" for c in cells))
     lines.append("")
     for v in variants:

@@ -5,6 +5,7 @@ Used for the size figures (the generated code versus the runtime library it
 pulls in) and for the address ranges of the runtime library, whose executed
 instructions the counting plugin reports separately.
 """
+
 from __future__ import annotations
 
 import re
@@ -29,11 +30,11 @@ class LinkMapError(ValueError):
 
 @dataclass(frozen=True)
 class InputSection:
-    output: str          # output section it was placed in (.text, .data, .bss, ...)
-    name: str            # input section name (.text.arm3_fk, .rodata, COMMON, ...)
+    output: str  # output section it was placed in (.text, .data, .bss, ...)
+    name: str  # input section name (.text.arm3_fk, .rodata, COMMON, ...)
     address: int
     size: int
-    origin: str          # object path or "libm.a(member.o)"
+    origin: str  # object path or "libm.a(member.o)"
 
     @property
     def library(self) -> str | None:
@@ -81,14 +82,16 @@ def read_link_map(path: Path) -> list[InputSection]:
         if pending is not None:
             c = _CONTINUED.match(line)
             if c:
-                sections.append(InputSection(output, pending, int(c.group(1), 16), int(c.group(2), 16),
-                                             c.group(3).strip()))
+                sections.append(
+                    InputSection(output, pending, int(c.group(1), 16), int(c.group(2), 16), c.group(3).strip())
+                )
             pending = None
             continue
         m = _INPUT.match(line)
         if m and not m.group(1).startswith("*"):
-            sections.append(InputSection(output, m.group(1), int(m.group(2), 16), int(m.group(3), 16),
-                                         m.group(4).strip()))
+            sections.append(
+                InputSection(output, m.group(1), int(m.group(2), 16), int(m.group(3), 16), m.group(4).strip())
+            )
             continue
         m = _NAME_ONLY.match(line)
         if m and not m.group(1).startswith("*"):
@@ -98,8 +101,11 @@ def read_link_map(path: Path) -> list[InputSection]:
 
 def runtime_text_ranges(sections: list[InputSection]) -> list[tuple[int, int]]:
     """Merged [lo, hi) address ranges of library code (libm, libc, libgcc, ...) in .text."""
-    spans = sorted((s.address, s.address + s.size) for s in sections
-                   if s.library is not None and s.output == ".text" and s.name.startswith(".text"))
+    spans = sorted(
+        (s.address, s.address + s.size)
+        for s in sections
+        if s.library is not None and s.output == ".text" and s.name.startswith(".text")
+    )
     merged: list[tuple[int, int]] = []
     for lo, hi in spans:
         if merged and lo <= merged[-1][1]:

@@ -3,6 +3,7 @@
 Values arrive as IEEE bit patterns in hex, 8 digits for float and 16 for
 double, so nothing is lost to decimal printing on either side.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -16,9 +17,9 @@ class OutputError(ValueError):
 
 @dataclass
 class DriverOutput:
-    origin: str                                    # what produced it (for messages)
+    origin: str  # what produced it (for messages)
     header: dict[str, str]
-    regions: list[tuple[int, str]] = field(default_factory=list)    # (step, label) in run order
+    regions: list[tuple[int, str]] = field(default_factory=list)  # (step, label) in run order
     values: dict[tuple[int, str], np.ndarray] = field(default_factory=dict)
     stack: dict[str, int] = field(default_factory=dict)
 

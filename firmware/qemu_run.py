@@ -4,6 +4,7 @@ The firmware talks through semihosting only: its stdout arrives on QEMU's
 stdout and its exit status is QEMU's exit status. With the instruction
 counting plugin loaded, the counts of the measured regions come back too.
 """
+
 from __future__ import annotations
 
 import os
@@ -36,8 +37,8 @@ class QemuResult:
     stderr: str
     status: int
     seconds: float
-    regions: tuple[int, ...] | None      # instructions per measured region, in order
-    regions_in_ranges: tuple[int, ...] | None   # of which inside the given address ranges
+    regions: tuple[int, ...] | None  # instructions per measured region, in order
+    regions_in_ranges: tuple[int, ...] | None  # of which inside the given address ranges
     total_instructions: int | None
 
 
@@ -45,8 +46,10 @@ def require_tool(name: str, package: str) -> str:
     """Absolute path of a host tool, or a one-line error naming the package."""
     path = shutil.which(name)
     if path is None:
-        raise FirmwareRunError(f"{name} not found on PATH: install the Debian package {package} "
-                               f"(apt-get install --no-install-recommends {package})")
+        raise FirmwareRunError(
+            f"{name} not found on PATH: install the Debian package {package} "
+            f"(apt-get install --no-install-recommends {package})"
+        )
     return path
 
 
@@ -84,9 +87,14 @@ def _parse_counts(path: Path, elf: Path) -> tuple[tuple[int, ...], tuple[int, ..
     return tuple(regions), tuple(in_ranges), total
 
 
-def run_firmware(elf: Path, plugin: Path | None = None, timeout: float = DEFAULT_TIMEOUT,
-                 qemu: str = "qemu-system-arm",
-                 ranges: list[tuple[int, int]] | None = None, expect_status: int | None = 0) -> QemuResult:
+def run_firmware(
+    elf: Path,
+    plugin: Path | None = None,
+    timeout: float = DEFAULT_TIMEOUT,
+    qemu: str = "qemu-system-arm",
+    ranges: list[tuple[int, int]] | None = None,
+    expect_status: int | None = 0,
+) -> QemuResult:
     """Run elf to completion; with plugin, count the instructions of each measured region
     (and, given address ranges [lo, hi), how many of them ran inside those ranges).
 
@@ -97,8 +105,20 @@ def run_firmware(elf: Path, plugin: Path | None = None, timeout: float = DEFAULT
     if not elf.is_file():
         raise FirmwareRunError(f"{elf}: no such firmware image (run `make firmware-build`)")
     qemu_path = require_tool(qemu, "qemu-system-arm")
-    cmd = [qemu_path, "-M", MACHINE, "-nographic", "-monitor", "none", "-serial", "null",
-           "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
+    cmd = [
+        qemu_path,
+        "-M",
+        MACHINE,
+        "-nographic",
+        "-monitor",
+        "none",
+        "-serial",
+        "null",
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-kernel",
+        str(elf),
+    ]
     with tempfile.TemporaryDirectory(prefix="fw-qemu-") as tmp:
         counts_path = Path(tmp) / "counts.txt"
         if plugin is not None:
@@ -114,21 +134,37 @@ def run_firmware(elf: Path, plugin: Path | None = None, timeout: float = DEFAULT
             cmd += ["-plugin", spec]
         t0 = time.perf_counter()
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                                  stdin=subprocess.DEVNULL, env={**os.environ, "LC_ALL": "C"})
+            proc = subprocess.run(
+                cmd,
+                capture_output=True,
+                text=True,
+                timeout=timeout,
+                stdin=subprocess.DEVNULL,
+                env={**os.environ, "LC_ALL": "C"},
+            )
         except subprocess.TimeoutExpired:
-            raise FirmwareRunError(f"{elf}: qemu-system-arm did not finish within {timeout:g} s "
-                                   "(firmware hung or never reached exit())") from None
+            raise FirmwareRunError(
+                f"{elf}: qemu-system-arm did not finish within {timeout:g} s (firmware hung or never reached exit())"
+            ) from None
         seconds = time.perf_counter() - t0
         if expect_status is not None and proc.returncode != expect_status:
             meaning = EXIT_MEANINGS.get(proc.returncode, "unknown status")
             detail = (proc.stderr.strip().splitlines() or proc.stdout.strip().splitlines() or [""])[-1]
-            raise FirmwareRunError(f"{elf}: exit status {proc.returncode} ({meaning}), expected {expect_status}; "
-                                   f"last message: {detail!r}")
+            raise FirmwareRunError(
+                f"{elf}: exit status {proc.returncode} ({meaning}), expected {expect_status}; last message: {detail!r}"
+            )
         regions, in_ranges, total = None, None, None
         if plugin is not None:
             if not counts_path.is_file():
                 raise FirmwareRunError(f"{elf}: instruction counter wrote no output ({proc.stderr.strip()!r})")
             regions, in_ranges, total = _parse_counts(counts_path, elf)
-    return QemuResult(elf=elf, stdout=proc.stdout, stderr=proc.stderr, status=proc.returncode,
-                      seconds=seconds, regions=regions, regions_in_ranges=in_ranges, total_instructions=total)
+    return QemuResult(
+        elf=elf,
+        stdout=proc.stdout,
+        stderr=proc.stderr,
+        status=proc.returncode,
+        seconds=seconds,
+        regions=regions,
+        regions_in_ranges=in_ranges,
+        total_instructions=total,
+    )

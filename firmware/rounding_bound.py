@@ -5,11 +5,14 @@ magnitude in scale and in conditioning (sin of an angle sum near a zero,
 2 x 2 Gram determinants near a singularity, gravity terms cancelling in the
 complete law), so a single rtol/atol is either too loose to catch a real bug
 or fails on honest rounding. Instead, for every output of every step, this
-module evaluates the very expression trees the C is printed from (the spec's
-outputs with NaN guards, robot parameters symbolic or folded, as
-derive.codegen lowers them) and propagates, next to each exact value v, a
+module evaluates the very bodies the C is printed from - derive.codegen's
+lowering of the function the driver calls (cse.lower: chain rewrite, NaN
+guards, robot parameters symbolic or folded, CSE temporaries in order; for
+an `_sc` entry point, sincos_inputs.lower_sincos: the joint-trig form with
+sin_q, cos_q as inputs) - and propagates, next to each exact value v, a
 bound e with |float result - v| <= e, using only facts about IEEE single
-precision (unit roundoff u = 2^-24):
+precision (unit roundoff u = 2^-24). Each CSE temporary is one printed
+value, bounded once and read by every entry that uses it:
 
 - inputs are exact floats (firmware.record_inputs rounds them once): e = 0;
   a constant or robot parameter is rounded to float once: e = its exact
@@ -23,8 +26,9 @@ precision (unit roundoff u = 2^-24):
   e_x / (sqrt(x) + sqrt(x - e_x)) (both exact, not linearised); integer
   powers as the printer writes them, as products and one division;
 - sinf/cosf: |cos x| e + e^2/2 for the argument error plus 1 ulp of the
-  result (newlib's single-precision sin/cos are within 1 ulp); sqrtf is
-  correctly rounded (VSQRT.F32); fabsf is exact;
+  result (newlib's single-precision sin/cos are within 1 ulp); so the
+  driver's sin_q, cos_q (sinf, cosf of the exact recorded q) enter an `_sc`
+  body with 1 ulp each; sqrtf is correctly rounded (VSQRT.F32); fabsf is exact;
 - each rounding also adds 2^-150, the absolute error of a subnormal result;
 - a Piecewise whose condition is within its own error bound of flipping
   covers both branches (the target may take either).
@@ -41,18 +45,20 @@ The host reference is double; its own error (2^-29 of these bounds) is
 neglected. The comparison asserts |firmware - host| <= bound for every
 entry; nothing here is tuned to the observed differences.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import sympy as sp
 from sympy.core.relational import Relational
+from sympy.logic.boolalg import BooleanFunction
 
-U = 2.0 ** -24
-SUBNORMAL_ERROR = 2.0 ** -150
+U = 2.0**-24
+SUBNORMAL_ERROR = 2.0**-150
 
 
 def gamma(k: int) -> float:
@@ -62,6 +68,7 @@ def gamma(k: int) -> float:
 @dataclass(frozen=True)
 class Bounded:
     """Exact values v (evaluated in double) and bounds e on |float result - v|, per step."""
+
     v: np.ndarray
     e: np.ndarray
 
@@ -75,7 +82,7 @@ def float_rounding_error(value) -> float:
         exact = Fraction(int(r.p), int(r.q))
     as_float = Fraction(float(np.float32(float(exact))))
     err = abs(as_float - exact)
-    return float(err) * (1.0 + 2.0 ** -50)      # round the bound itself up
+    return float(err) * (1.0 + 2.0**-50)  # round the bound itself up
 
 
 class BoundEvaluator:
@@ -85,7 +92,16 @@ class BoundEvaluator:
         self.leaves = leaves
         self.steps = steps
         self.memo: dict[sp.Basic, Bounded] = {}
-        self.ambiguous = np.zeros(steps, dtype=bool)     # a branch may differ on the target
+        self.conditions: dict[sp.Symbol, tuple[np.ndarray, np.ndarray]] = {}  # truth-valued temporaries
+        self.ambiguous = np.zeros(steps, dtype=bool)  # a branch may differ on the target
+
+    def bind(self, sym: sp.Symbol, expr) -> None:
+        """A CSE temporary: evaluated once, then a leaf (a truth value for a condition)."""
+        expr = sp.sympify(expr)
+        if isinstance(expr, (Relational, BooleanFunction)):
+            self.conditions[sym] = self._condition(expr)
+        else:
+            self.leaves[sym] = self(expr)
 
     def const(self, value) -> Bounded:
         v = float(value)
@@ -125,7 +141,7 @@ class BoundEvaluator:
             factors = [self(a) for a in sp.Mul.make_args(rest)]
             sign = 1.0
             if coeff in (sp.S.One, sp.S.NegativeOne):
-                sign = float(coeff)           # printed as a unary minus: exact
+                sign = float(coeff)  # printed as a unary minus: exact
             else:
                 factors.append(self.const(coeff))
             v = sign * np.prod([f.v for f in factors], axis=0)
@@ -139,8 +155,8 @@ class BoundEvaluator:
             a = self(x.args[0])
             v = np.sin(a.v) if isinstance(x, sp.sin) else np.cos(a.v)
             slope = np.abs(np.cos(a.v)) if isinstance(x, sp.sin) else np.abs(np.sin(a.v))
-            prop = np.minimum(slope * a.e + a.e ** 2 / 2.0, 2.0)
-            return Bounded(v, self._round(v, prop, 1, g=2.0 * U))     # 1 ulp <= 2u |result|
+            prop = np.minimum(slope * a.e + a.e**2 / 2.0, 2.0)
+            return Bounded(v, self._round(v, prop, 1, g=2.0 * U))  # 1 ulp <= 2u |result|
         if isinstance(x, sp.Abs):
             a = self(x.args[0])
             return Bounded(np.abs(a.v), a.e)
@@ -168,7 +184,7 @@ class BoundEvaluator:
         """b^k as the printer writes it: a product of k copies."""
         if k == 1:
             return b
-        v = b.v ** k
+        v = b.v**k
         upper = (np.abs(b.v) + b.e) ** k
         prop = upper - np.abs(v)
         return Bounded(v, prop + gamma(k - 1) * upper + (k - 1) * SUBNORMAL_ERROR)
@@ -180,7 +196,7 @@ class BoundEvaluator:
             p = self._power(base, abs(k))
             return p if k > 0 else self._reciprocal(p)
         if exp.is_Rational and exp.q == 2:
-            k = (abs(int(exp.p)) - 1) // 2                  # x^(k + 1/2) = x^k sqrt(x)
+            k = (abs(int(exp.p)) - 1) // 2  # x^(k + 1/2) = x^k sqrt(x)
             root = self._sqrt(base)
             if k > 0:
                 p = self._power(base, k)
@@ -194,6 +210,8 @@ class BoundEvaluator:
         """(truth per step, whether the float evaluation may decide otherwise)."""
         if cond == sp.true:
             return np.ones(self.steps, dtype=bool), np.zeros(self.steps, dtype=bool)
+        if cond in self.conditions:
+            return self.conditions[cond]
         if not isinstance(cond, Relational):
             raise NotImplementedError(f"rounding bound: condition {cond}")
         lhs, rhs = self(cond.lhs), self(cond.rhs)
@@ -225,7 +243,8 @@ class BoundEvaluator:
 
 # ------------------------------------------------------------------ the model side
 
-@lru_cache(maxsize=None)
+
+@cache
 def module_spec(robot_path: str):
     """The spec the generated C was printed from (derive.codegen), for one robot file."""
     from derive import derive_model, load_robot
@@ -235,17 +254,27 @@ def module_spec(robot_path: str):
     return build_spec(derive_model(robot.dof), robot)
 
 
-def printed_outputs(fn, folded: bool, param_values: dict) -> list[list[sp.Expr]]:
-    """The output trees derive.codegen prints for fn: parameters folded or not, NaN-guarded."""
-    from derive.codegen.nan_guard import guard_piecewise
+@cache
+def lowered_body(robot_path: str, name: str, folded: bool):
+    """(spec, lowered body) of the C function `name` as derive.codegen prints it: a spec
+    function (cse.lower, the trig form it chooses) or its `_sc` entry point (lower_sincos)."""
+    from derive.codegen.cse import lower
+    from derive.codegen.sincos_inputs import SUFFIX, lower_sincos, sincos_variant
 
-    result = []
-    for out in fn.outputs:
-        values = [sp.sympify(v) for v in out.values]
-        if folded:
-            values = [v.xreplace(param_values) for v in values]
-        result.append([guard_piecewise(v) for v in values])
-    return result
+    spec = module_spec(robot_path)
+    fns = {fn.name: fn for fn in spec.functions}
+    if name not in fns and name.endswith(SUFFIX) and name[: -len(SUFFIX)] in fns:
+        fn = fns[name[: -len(SUFFIX)]]
+        variant = sincos_variant(spec, fn)
+        return variant, lower_sincos(spec, fn, variant, folded, lower(fn, spec, fold=folded))
+    if name not in fns:
+        raise KeyError(f"{robot_path}: no generated function {name!r}")
+    return fns[name], lower(fns[name], spec, fold=folded)
+
+
+def exact_outputs(fn, param_values: dict) -> list[sp.Expr]:
+    """fn's output entries as exact expressions of its inputs (parameters substituted)."""
+    return [sp.sympify(v).xreplace(param_values) for out in fn.outputs for v in out.values]
 
 
 def parameter_leaves(spec, steps: int) -> dict[sp.Symbol, Bounded]:
@@ -256,100 +285,132 @@ def parameter_leaves(spec, steps: int) -> dict[sp.Symbol, Bounded]:
     return leaves
 
 
-# ------------------------------------------------------- the driver's outputs
+def input_leaves(fn, arrays: dict[str, np.ndarray], steps: int) -> dict[sp.Symbol, Bounded]:
+    """Exact float inputs (e = 0), by argument name; sin_q, cos_q of an `_sc` entry point are
+    the float sinf, cosf of q: within 1 ulp of the exact sine and cosine."""
+    leaves = {}
+    for arg in fn.inputs:
+        if arg.in_state or arg.name in ("sin_q", "cos_q"):
+            continue
+        data = np.asarray(arrays[arg.name], dtype=np.float64).reshape(steps, -1)
+        for i, sym in enumerate(arg.values):
+            leaves[sym] = Bounded(data[:, i], np.zeros(steps))
+    names = {a.name: a for a in fn.inputs}
+    if "sin_q" in names:
+        trig = BoundEvaluator(leaves, steps)
+        for s_sym, c_sym, q_sym in zip(names["sin_q"].values, names["cos_q"].values, names["q"].values):
+            leaves[s_sym] = trig(sp.sin(q_sym))
+            leaves[c_sym] = trig(sp.cos(q_sym))
+    return leaves
 
-# Output labels of firmware/main.c that are one stateless generated call each.
-STATELESS_LABELS = (
-    "fk", "jacobian", "jacobian_dot", "mass_matrix", "coriolis_matrix", "gravity_torque", "momentum",
-    "forward_dynamics", "manipulability", "manipulability_report", "manipulability_gradient",
-    "pseudo_inverse", "nullspace_projector", "nullspace_projector_static", "gravity_compensation",
-    "cartesian_impedance", "nullspace_damping", "nullspace_damping_static", "singularity_avoidance",
-    "singularity_avoidance_report", "complete_control", "complete_control_static", "operational_space_control",
-)
-# control_step: the torque complete_control commands inside the full controller step;
-# observer_*: the observer state printed after observer_init (step 0) and after each observer_step.
-STATE_LABELS = ("control_step", "observer_init_sigma", "observer_init_tau_hat", "observer_sigma", "observer_tau_hat")
+
+def evaluate_body(lowered, leaves: dict[sp.Symbol, Bounded], steps: int) -> tuple[list[Bounded], np.ndarray]:
+    """Every output entry of a lowered body (flattened, in output order) and the ambiguity flags:
+    the temporaries in their printed order, each bounded once, then the outputs."""
+    ev = BoundEvaluator(dict(leaves), steps)
+    for sym, expr in lowered.temps:
+        ev.bind(sym, expr)
+    return [ev(x) for out in lowered.outputs for x in out], ev.ambiguous
+
+
+# ------------------------------------------------------- the driver's outputs
 
 
 @dataclass(frozen=True)
 class LabelBound:
     """Exact values and error bounds of one output label: (steps, width) each."""
+
     steps: np.ndarray
     values: np.ndarray
     bounds: np.ndarray
-    ambiguous: np.ndarray        # (steps,) a Piecewise branch may differ on the target
-
-
-def _input_leaves(fn, recording, steps_slice=slice(None)) -> dict[sp.Symbol, Bounded]:
-    leaves = {}
-    for arg in fn.inputs:
-        if arg.in_state:
-            continue
-        data = np.asarray(recording.arrays[arg.name][steps_slice], dtype=np.float64)
-        for i, sym in enumerate(arg.values):
-            leaves[sym] = Bounded(data[:, i], np.zeros(data.shape[0]))
-    return leaves
-
-
-def _evaluate(fn, folded, spec, leaves, steps) -> tuple[list[Bounded], np.ndarray]:
-    """All output entries of fn (flattened, in output order) and the ambiguity flags."""
-    ev = BoundEvaluator({**leaves, **({} if folded else parameter_leaves(spec, steps))}, steps)
-    entries = [ev(x) for out in printed_outputs(fn, folded, spec.param_values) for x in out]
-    return entries, ev.ambiguous
+    ambiguous: np.ndarray  # (steps,) a Piecewise branch may differ on the target
 
 
 def _stack(entries: list[Bounded]) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([b.v for b in entries], axis=1), np.stack([b.e for b in entries], axis=1)
 
 
-def bound_driver_outputs(recording, robot_path: str, folded: bool) -> dict[str, LabelBound]:
-    """Exact value and rounding-error bound of every output firmware/main.c prints."""
+def bound_call(
+    robot_path: str,
+    name: str,
+    folded: bool,
+    arrays: dict[str, np.ndarray],
+    steps: int,
+    extra: dict[sp.Symbol, Bounded] | None = None,
+) -> tuple[list[Bounded], np.ndarray]:
+    """The bounded outputs of one C function on the given inputs."""
     spec = module_spec(str(robot_path))
-    fns = {fn.name: fn for fn in spec.functions}
+    fn, lowered = lowered_body(str(robot_path), name, folded)
+    leaves = {**input_leaves(fn, arrays, steps), **({} if folded else parameter_leaves(spec, steps)), **(extra or {})}
+    return evaluate_body(lowered, leaves, steps)
+
+
+def bound_driver_outputs(recording, robot_path: str, folded: bool) -> dict[str, LabelBound]:
+    """Exact value and rounding-error bound of every output firmware/main.c prints: each call of
+    recording.calls, the controller step's torque (its `_sc` body) and the observer states."""
     steps = recording.steps
     all_steps = np.arange(steps)
     result: dict[str, LabelBound] = {}
-    for label in STATELESS_LABELS:
-        fn = fns[label]
-        entries, unsure = _evaluate(fn, folded, spec, _input_leaves(fn, recording), steps)
-        v, e = _stack(entries)
-        result[label] = LabelBound(all_steps, v, e, unsure)
-    result["control_step"] = result["complete_control"]
-    result.update(_observer_bounds(spec, fns, recording, folded, result["complete_control"]))
+    for label in recording.calls:
+        entries, unsure = bound_call(robot_path, label, folded, recording.arrays, steps)
+        result[label] = LabelBound(all_steps, *_stack(entries), unsure)
+    entries, unsure = bound_call(robot_path, recording.controller + "_sc", folded, recording.arrays, steps)
+    result["control_step"] = LabelBound(all_steps, *_stack(entries), unsure)
+    result.update(_observer_bounds(robot_path, recording, folded, result["control_step"]))
     return result
 
 
-def _observer_bounds(spec, fns, recording, folded, tau: LabelBound) -> dict[str, LabelBound]:
-    n, steps = spec.n, recording.steps
-    init_fn, step_fn = fns["observer_init"], fns["observer_step"]
-    # observer_init at step 0
-    entries, _ = _evaluate(init_fn, folded, spec, _input_leaves(init_fn, recording, slice(0, 1)), 1)
-    sigma0, sigma0_e = _stack(entries[:n])
-    out = {"observer_init_sigma": LabelBound(np.array([0]), sigma0, sigma0_e, np.zeros(1, bool)),
-           "observer_init_tau_hat": LabelBound(np.array([0]), np.zeros((1, n)), np.zeros((1, n)), np.zeros(1, bool))}
+def _observer_bounds(robot_path, recording, folded, tau: LabelBound) -> dict[str, LabelBound]:
+    spec = module_spec(str(robot_path))
+    fns = {fn.name: fn for fn in spec.functions}
+    steps = recording.steps
+    # the observer: the stateful functions without (init) and with (step) the state as an input
+    init_fn = next(f for f in spec.functions if f.uses_state and not any(a.in_state for a in f.inputs))
+    step_fn = next(f for f in spec.functions if f.uses_state and any(a.in_state for a in f.inputs))
+    state_args = [a for a in step_fn.inputs if a.in_state]
+    width = sum(a.size for a in state_args)
+    out: dict[str, LabelBound] = {}
 
-    # 1. the exact state chain, sequentially, in double
-    state_syms = [s for arg in step_fn.inputs if arg.in_state for s in arg.values]
+    def split(prefix, label_steps, values, bounds, unsure):
+        offset = 0
+        for a in state_args:
+            out[f"{prefix}{a.name}"] = LabelBound(
+                label_steps, values[:, offset : offset + a.size], bounds[:, offset : offset + a.size], unsure
+            )
+            offset += a.size
+
+    # observer_init at step 0 (the plain entry point: main.c calls it once)
+    first = {name: value[:1] for name, value in recording.arrays.items()}
+    entries, _ = bound_call(robot_path, init_fn.name, folded, first, 1)
+    init_v, init_e = _stack(entries)
+    if [a.name for a in init_fn.outputs] != [a.name for a in state_args]:
+        raise ValueError(
+            f"{init_fn.name} writes {[a.name for a in init_fn.outputs]}, the step reads {[a.name for a in state_args]}"
+        )
+    split("observer_init_", np.array([0]), init_v, init_e, np.zeros(1, bool))
+
+    # 1. the exact state chain, sequentially, in double (the spec's exact outputs)
+    state_syms = [s for a in state_args for s in a.values]
     other = [a for a in step_fn.inputs if not a.in_state]
-    exprs = [x for o in printed_outputs(step_fn, folded, spec.param_values) for x in o]
-    params = {} if folded else spec.param_values
+    exprs = exact_outputs(step_fn, spec.param_values)
     in_syms = [s for a in other for s in a.values]
-    step_exact = sp.lambdify(in_syms + state_syms, [sp.sympify(x).xreplace(params) for x in exprs], "numpy")
+    step_exact = sp.lambdify(in_syms + state_syms, exprs, "numpy")
     # A = d(state')/d(state): constant coefficients of an affine update
-    jac = sp.Matrix([sp.sympify(x) for x in exprs]).jacobian(state_syms).xreplace(params)
-    jac_fn = sp.lambdify(in_syms, jac, "numpy")
+    jac_fn = sp.lambdify(in_syms, sp.Matrix(exprs).jacobian(state_syms), "numpy")
+    (torque_out,) = fns[recording.controller].outputs
+    torque = torque_out.name  # the observer's input fed with the commanded torque
 
     def inputs_at(k):
         row = []
         for a in other:
-            data = tau.values[k] if a.name == "tau" else recording.arrays[a.name][k].astype(np.float64)
+            data = tau.values[k] if a.name == torque else recording.arrays[a.name][k].astype(np.float64)
             row.extend(np.atleast_1d(data).tolist())
         return row
 
-    state = np.concatenate([sigma0[0], np.zeros(n)])
-    states_before = np.empty((steps, 2 * n))
-    states_after = np.empty((steps, 2 * n))
-    amplification = np.empty((steps, 2 * n, 2 * n))
+    state = init_v[0].copy()
+    states_before = np.empty((steps, width))
+    states_after = np.empty((steps, width))
+    amplification = np.empty((steps, width, width))
     for k in range(steps):
         args = inputs_at(k)
         states_before[k] = state
@@ -357,29 +418,27 @@ def _observer_bounds(spec, fns, recording, folded, tau: LabelBound) -> dict[str,
         states_after[k] = state
         amplification[k] = np.array(jac_fn(*args), dtype=np.float64)
 
-    # 2. local rounding error of every step at once (state exact, tau carries its bound)
-    leaves = _input_leaves(step_fn, recording)
-    tau_arg = next(a for a in other if a.name == "tau")
-    for i, sym in enumerate(tau_arg.values):
-        leaves[sym] = Bounded(tau.values[:, i], tau.bounds[:, i])
-    for i, sym in enumerate(state_syms):
-        leaves[sym] = Bounded(states_before[:, i], np.zeros(steps))
-    entries, unsure = _evaluate(step_fn, folded, spec, leaves, steps)
+    # 2. local rounding error of every step at once, on the _sc body the step runs
+    #    (state exact, the commanded torque carries its bound)
+    tau_arg = next(a for a in other if a.name == torque)
+    extra = {sym: Bounded(tau.values[:, i], tau.bounds[:, i]) for i, sym in enumerate(tau_arg.values)}
+    extra.update({sym: Bounded(states_before[:, i], np.zeros(steps)) for i, sym in enumerate(state_syms)})
+    arrays = {**recording.arrays, torque: tau.values}
+    entries, unsure = bound_call(robot_path, step_fn.name + "_sc", folded, arrays, steps, extra)
     values, local = _stack(entries)
     if not np.allclose(values, states_after, rtol=1e-12, atol=1e-12):
         worst = float(np.max(np.abs(values - states_after)))
-        raise AssertionError(f"observer chain: tree evaluation and lambdify disagree by {worst:g}")
+        raise AssertionError(f"observer chain: the _sc body and the exact step disagree by {worst:g}")
 
     # 3. propagate through the signed products of A (contracting), then take |.|
-    injected = [np.concatenate([sigma0_e[0], np.zeros(n)])]
-    products = [np.eye(2 * n)]
-    bounds = np.empty((steps, 2 * n))
+    injected = [init_e[0]]
+    products = [np.eye(width)]
+    bounds = np.empty((steps, width))
     for k in range(steps):
         products = [amplification[k] @ p for p in products]
-        products.append(np.eye(2 * n))
+        products.append(np.eye(width))
         injected.append(local[k])
         bounds[k] = sum(np.abs(p) @ c for p, c in zip(products, injected))
     unsure_state = np.logical_or.accumulate(unsure | tau.ambiguous)
-    out["observer_sigma"] = LabelBound(np.arange(steps), states_after[:, :n], bounds[:, :n], unsure_state)
-    out["observer_tau_hat"] = LabelBound(np.arange(steps), states_after[:, n:], bounds[:, n:], unsure_state)
+    split("observer_", np.arange(steps), states_after, bounds, unsure_state)
     return out

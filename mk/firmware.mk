@@ -3,17 +3,27 @@
 # measured (size, stack, instructions per controller step).
 #   make firmware          build, run under QEMU, compare, print the figures
 #   make firmware-build    only build (ELFs, plugin, host reference, recording)
+# Any robot, from any generated folder (see firmware/README.md):
+#   make firmware ROBOT=my.yaml FW_GEN_DIR=DIR/c FW_BUILD=B FW_SCENARIO=S.yaml
+# with DIR written by `python -m derive --robot my.yaml --out DIR` (DIR/api/<robot>.json is the manifest
+# the driver's tables are rendered from); nothing outside B is written.
 # Two builds of the same driver: parameters passed in the struct ("params")
-# and folded in as constants ("folded", -DARM3_FOLD_PARAMS).
+# and folded in as constants ("folded", -D<ROBOT>_FOLD_PARAMS).
 
 FW_SRC := firmware
-FW_BUILD := build/firmware
-# The driver (firmware/fw_model.h) is written for the report's arm.
-FW_ROBOT := arm3
-FW_ROBOT_FILE := robots/planar3.yaml
-FW_GEN_DIR ?= generated/c
-# Regenerate first when the derivation changed (mk/codegen.mk's stamp).
-FW_GEN_STAMP := $(CODEGEN_STAMP)
+FW_BUILD ?= build/firmware
+FW_ROBOT_FILE ?= $(ROBOT)
+# The robot's C name (mk/codegen.mk parses it from $(ROBOT)) and its macro prefix.
+FW_ROBOT ?= $(CODEGEN_ROBOT)
+FW_MACRO = $(shell echo '$(FW_ROBOT)' | tr a-z A-Z)
+# Default: the folder mk/codegen.mk generates $(ROBOT) into (generated/, or build/robots/<name>/).
+FW_GEN_DIR ?= $(CODEGEN_OUT)/c
+FW_GEN_ROOT = $(patsubst %/c,%,$(FW_GEN_DIR))
+FW_API ?= $(FW_GEN_ROOT)/api/$(FW_ROBOT).json
+# That folder is regenerated first when the derivation changed (mk/codegen.mk's stamp), and its loop
+# library built by mk/sim.mk; another folder is the user's, taken as it is (the sim builds its loop).
+FW_GEN_STAMP ?= $(if $(filter $(CODEGEN_OUT)/c,$(FW_GEN_DIR)),$(CODEGEN_STAMP))
+FW_SIM_LIB ?= $(if $(filter $(CODEGEN_OUT)/c,$(FW_GEN_DIR)),build/sim/libsim_$(FW_ROBOT).so)
 FW_SCENARIO ?= $(FW_SRC)/scenarios/task10_wall_complete_control.yaml
 FW_MAX_STEPS ?= 401
 FW_QEMU_TIMEOUT ?= 120
@@ -23,21 +33,22 @@ ARM_CC ?= arm-none-eabi-gcc
 HOST_CC ?= gcc
 FW_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 FW_WARN := -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
-FW_INC := -I$(FW_SRC) -I$(FW_GEN_DIR) -I$(FW_BUILD)/recording
-FW_CFLAGS := -std=c99 $(FW_ARCH) -O2 $(FW_WARN) -ffunction-sections -fdata-sections -fstack-usage \
-             -DARM3_REAL=float $(FW_INC)
+FW_INC = -I$(FW_SRC) -I$(FW_GEN_DIR) -I$(FW_BUILD)/recording
+FW_CFLAGS = -std=c99 $(FW_ARCH) -O2 $(FW_WARN) -ffunction-sections -fdata-sections -fstack-usage \
+             -D$(FW_MACRO)_REAL=float $(FW_INC)
 FW_VARIANT_FLAGS_params :=
-FW_VARIANT_FLAGS_folded := -DARM3_FOLD_PARAMS
+FW_VARIANT_FLAGS_folded = -D$(FW_MACRO)_FOLD_PARAMS
 # newlib-nano with semihosting (rdimon); -nostartfiles: firmware/startup.c is the entry.
 FW_LDFLAGS := $(FW_ARCH) --specs=nano.specs --specs=rdimon.specs -nostartfiles \
               -T $(FW_SRC)/mps2_an386.ld -Wl,--gc-sections
 # The host reference: the same driver and generated C in double. -ffp-contract=off
 # keeps the host from fusing multiply-adds (so "double" means IEEE double steps).
-FW_HOST_CFLAGS := -std=c99 -O2 $(FW_WARN) -ffp-contract=off -I$(FW_SRC) -I$(FW_GEN_DIR) -I$(FW_BUILD)/recording
+FW_HOST_CFLAGS = -std=c99 -O2 $(FW_WARN) -ffp-contract=off -I$(FW_SRC) -I$(FW_GEN_DIR) -I$(FW_BUILD)/recording
 
 FW_GEN_C := $(FW_GEN_DIR)/$(FW_ROBOT).c
 FW_GEN_H := $(FW_GEN_DIR)/$(FW_ROBOT).h
 FW_DRIVER_HEADERS := $(addprefix $(FW_SRC)/,fw_model.h fw_recording.h fw_region.h fw_stack.h fw_exit_codes.h)
+# recording.c and fw_manifest.h, written together by firmware/record_inputs.py
 FW_RECORDING := $(FW_BUILD)/recording/recording.c
 FW_TRAJECTORY := $(FW_BUILD)/sim/trajectory.csv
 FW_PLUGIN := $(FW_BUILD)/plugin/libinsn_count.so
@@ -53,7 +64,7 @@ FW_HOST_REF := $(FW_BUILD)/host/reference
 firmware-build: $(FW_ELVES) $(FW_CLOSURES) $(FW_SELFTESTS) $(FW_PLUGIN) $(FW_HOST_REF)
 
 firmware: firmware-build
-	$(PY) -m firmware.check --build $(FW_BUILD) --robot $(FW_ROBOT_FILE) --timeout $(FW_QEMU_TIMEOUT)
+	$(PY) -m firmware.check --build $(FW_BUILD) --robot $(FW_ROBOT_FILE) --api $(FW_API) --timeout $(FW_QEMU_TIMEOUT)
 
 firmware-clean:
 	$(call remove_build_dir,$(FW_BUILD))
@@ -62,14 +73,15 @@ ALL_TARGETS += firmware
 TEST_PREREQS += firmware-build
 
 # ---------------------------------------------------------------- recording
-# The Task 10 wall run, simulated on the host (mk/sim.mk's loop library),
-# recorded for the target.
-$(FW_TRAJECTORY): $(FW_SCENARIO) build/sim/libsim_$(FW_ROBOT).so $(wildcard sim/*.py)
+# The scenario's run (by default Task 10's wall), simulated on the host, recorded for the target
+# with the tables of the robot's manifest.
+$(FW_TRAJECTORY): $(FW_SCENARIO) $(FW_SIM_LIB) $(wildcard sim/*.py)
 	@mkdir -p $(dir $@)
-	$(PY) -m sim run $(FW_SCENARIO) --out $(dir $@)
+	$(PY) -m sim run $(FW_SCENARIO) --generated $(FW_GEN_ROOT) --out $(dir $@)
 
-$(FW_RECORDING): $(FW_TRAJECTORY) $(FW_SCENARIO) $(FW_SRC)/record_inputs.py $(wildcard templates/firmware/*.j2)
-	$(PY) -m firmware.record_inputs --scenario $(FW_SCENARIO) --trajectory $(FW_TRAJECTORY) \
+$(FW_RECORDING): $(FW_TRAJECTORY) $(FW_SCENARIO) $(FW_API) $(FW_GEN_STAMP) $(FW_SRC)/record_inputs.py \
+        $(wildcard templates/firmware/*.j2)
+	$(PY) -m firmware.record_inputs --api $(FW_API) --scenario $(FW_SCENARIO) --trajectory $(FW_TRAJECTORY) \
 	    --out $(dir $@) --max-steps $(FW_MAX_STEPS)
 
 # ------------------------------------------------------------- target build

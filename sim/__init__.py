@@ -7,7 +7,7 @@ native.py     the C inner loop (csrc/) through cffi
 run.py        one scenario -> one C call -> a Trajectory
 trajectory.py arrays of a run and their CSV form
 analysis.py   key numbers of a run (step response, contact, observer, nullspace)
-verdicts.py   per task: our numbers, the report's, and a verdict
+verdicts/     per task: our numbers, the report's, and a verdict (one module per task family)
 plots.py      figures; report.py the whole report
 (the MuJoCo oracle of the tests is tests/mujoco_oracle.py)
 """

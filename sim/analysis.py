@@ -2,6 +2,7 @@
 nullspace interference, manipulability. Pure post-processing of a
 Trajectory; model terms (J, M, g) come from the generated model.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -10,7 +11,7 @@ import scipy.signal
 
 from .trajectory import Trajectory
 
-SETTLE_BAND = 0.02          # 2 % of the step, the usual settling band
+SETTLE_BAND = 0.02  # 2 % of the step, the usual settling band
 
 
 def first_order_lag(u: np.ndarray, k_i: np.ndarray, dt: float, y0=None) -> np.ndarray:
@@ -66,8 +67,12 @@ def joint_step_response(tr: Trajectory, q0: np.ndarray, q_d: np.ndarray) -> dict
         ts = settle_time(tr.t, error, SETTLE_BAND * abs(step[i]))
         settle = None if ts is None or settle is None else max(settle, ts)
         swings = max(swings, crossings(error, SETTLE_BAND * abs(step[i])))
-    return {"overshoot_pct": overshoot, "crossings": swings, "settle_time_s": settle,
-            "final_error_deg": float(np.degrees(np.max(np.abs(tr.q[-1] - q_d))))}
+    return {
+        "overshoot_pct": overshoot,
+        "crossings": swings,
+        "settle_time_s": settle,
+        "final_error_deg": float(np.degrees(np.max(np.abs(tr.q[-1] - q_d)))),
+    }
 
 
 def tcp_step_response(tr: Trajectory, x_d: np.ndarray) -> dict:
@@ -79,9 +84,13 @@ def tcp_step_response(tr: Trajectory, x_d: np.ndarray) -> dict:
     error = np.linalg.norm(x - x_d, axis=1)
     band = SETTLE_BAND * dist0
     swings = max(crossings(x[:, 0] - x_d[0], band), crossings(x[:, 1] - x_d[1], band))
-    return {"overshoot_pct": float(100.0 * max(0.0, -along.min()) / dist0), "crossings": swings,
-            "settle_time_s": settle_time(tr.t, error, SETTLE_BAND * dist0),
-            "final_error_m": float(error[-1]), "start_distance_m": dist0}
+    return {
+        "overshoot_pct": float(100.0 * max(0.0, -along.min()) / dist0),
+        "crossings": swings,
+        "settle_time_s": settle_time(tr.t, error, SETTLE_BAND * dist0),
+        "final_error_m": float(error[-1]),
+        "start_distance_m": dist0,
+    }
 
 
 def contact_time(tr: Trajectory) -> float | None:
@@ -94,9 +103,12 @@ def observer_lag_error(tr: Trajectory, k_i: np.ndarray, dt: float) -> dict:
     ideal = first_order_lag(tr.tau_ext, k_i, dt)
     err = tr.tau_hat - ideal
     peak = float(np.abs(ideal).max())
-    return {"max_error_nm": float(np.abs(err).max()), "peak_nm": peak,
-            "relative_error": float(np.abs(err).max() / peak) if peak > 0 else None,
-            "noise_rms_nm": float(np.sqrt(np.mean(np.sum(err ** 2, axis=1))))}
+    return {
+        "max_error_nm": float(np.abs(err).max()),
+        "peak_nm": peak,
+        "relative_error": float(np.abs(err).max() / peak) if peak > 0 else None,
+        "noise_rms_nm": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
+    }
 
 
 def contact_torque_settled(tr: Trajectory, window: float = 1.0) -> np.ndarray:

@@ -7,6 +7,7 @@ translational controller). check_sampled_limits refuses, before the run,
 damping that the loop's held torque or its RK4 steps cannot take. Nothing
 here runs inside the loop.
 """
+
 from __future__ import annotations
 
 import warnings
@@ -25,6 +26,7 @@ DESIGNS = {"sqrt_damping": damping_sqrt_design, "symmetric_damping": damping_sym
 @dataclass(frozen=True)
 class ResolvedGains:
     """Every number the C loop needs, as arrays (None where unused)."""
+
     controller: str
     q_d: np.ndarray | None
     x_d: np.ndarray | None
@@ -38,7 +40,7 @@ class ResolvedGains:
     eps: float
     lam: float
     K_I: np.ndarray | None
-    friction: np.ndarray | None     # operational_space_control: the joint friction it compensates
+    friction: np.ndarray | None  # operational_space_control: the joint friction it compensates
 
 
 def resolve(scenario: Scenario, model) -> ResolvedGains:
@@ -52,16 +54,34 @@ def resolve(scenario: Scenario, model) -> ResolvedGains:
                 warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
                 k_d = DESIGNS[k_d.method](np.asarray(model.mass_matrix(scenario.q0)), c.K_p, k_d.zeta)
         except (ValueError, np.linalg.LinAlgError, scipy.linalg.LinAlgWarning) as exc:
-            raise ScenarioError(scenario.path, "controller.K_d.design",
-                                f"{k_d.method} cannot be designed at q0: {exc}") from None
+            raise ScenarioError(
+                scenario.path, "controller.K_d.design", f"{k_d.method} cannot be designed at q0: {exc}"
+            ) from None
     x_d = c.x_d
     if c.type in CARTESIAN_CONTROLLERS and x_d is None:
         x_d = np.asarray(model.fk(c.q_d))[:2]
-    return ResolvedGains(controller=c.type, q_d=c.q_d, x_d=x_d, K_p=c.K_p, K_d=k_d, K=c.K, D=c.D,
-                         D_null=c.D_null, k_s=c.k_s, m_threshold=c.m_threshold, eps=c.eps, lam=c.lam,
-                         K_I=scenario.observer_gain,
-                         friction=(None if c.type != "operational_space_control" else
-                                   scenario.joint_damping if c.friction is None else c.friction))
+    return ResolvedGains(
+        controller=c.type,
+        q_d=c.q_d,
+        x_d=x_d,
+        K_p=c.K_p,
+        K_d=k_d,
+        K=c.K,
+        D=c.D,
+        D_null=c.D_null,
+        k_s=c.k_s,
+        m_threshold=c.m_threshold,
+        eps=c.eps,
+        lam=c.lam,
+        K_I=scenario.observer_gain,
+        friction=(
+            None
+            if c.type != "operational_space_control"
+            else scenario.joint_damping
+            if c.friction is None
+            else c.friction
+        ),
+    )
 
 
 # --- the sampled damping limit, checked before a run -------------------------
@@ -76,17 +96,18 @@ def resolve(scenario: Scenario, model) -> ResolvedGains:
 # stability region (dt l < 2.785 on the negative real axis).
 
 SAMPLED_LIMIT = 2.0
-RK4_REAL_LIMIT = 2.785293563     # |1 - x + x^2/2 - x^3/6 + x^4/24| = 1
-_ROUNDING = 1e-9                 # growth factors within it of 1 are marginal (zero modes), not unstable
+RK4_REAL_LIMIT = 2.785293563  # |1 - x + x^2/2 - x^3/6 + x^4/24| = 1
+_ROUNDING = 1e-9  # growth factors within it of 1 are marginal (zero modes), not unstable
 
 
 @dataclass(frozen=True)
 class DampingTerm:
     """One gain's damping as the joints feel it at q: tau = -matrix dq."""
-    field: str                  # the scenario field, e.g. "controller.D"
-    expression: str             # how it reaches the joints, e.g. "J^T D J"
-    matrix: np.ndarray          # n x n
-    gain: np.ndarray            # the gain as given (for the largest value that passes)
+
+    field: str  # the scenario field, e.g. "controller.D"
+    expression: str  # how it reaches the joints, e.g. "J^T D J"
+    matrix: np.ndarray  # n x n
+    gain: np.ndarray  # the gain as given (for the largest value that passes)
 
 
 def damping_terms(scenario: Scenario, model, gains: ResolvedGains, q) -> list[DampingTerm]:
@@ -100,18 +121,22 @@ def damping_terms(scenario: Scenario, model, gains: ResolvedGains, q) -> list[Da
         if c == "operational_space_control":
             m = np.asarray(model.mass_matrix(q))
             # Lambda = (J M^-1 J^T + lam^2 I)^-1: the law scales D by the task-space inertia.
-            gram = jt @ np.linalg.solve(m, jt.T) + gains.lam ** 2 * np.eye(2)
+            gram = jt @ np.linalg.solve(m, jt.T) + gains.lam**2 * np.eye(2)
             if np.linalg.cond(gram) < 1e12:
-                terms.append(DampingTerm("controller.D", "J^T Lambda D J",
-                                         jt.T @ np.linalg.solve(gram, gains.D) @ jt, gains.D))
+                terms.append(
+                    DampingTerm("controller.D", "J^T Lambda D J", jt.T @ np.linalg.solve(gram, gains.D) @ jt, gains.D)
+                )
         else:
             terms.append(DampingTerm("controller.D", "J^T D J", jt.T @ gains.D @ jt, gains.D))
         if gains.D_null is not None:
-            projector = (model.nullspace_projector(q, gains.lam) if c in ("complete_control",
-                                                                          "operational_space_control")
-                         else model.nullspace_projector_static(q, gains.lam))
-            terms.append(DampingTerm("controller.D_null", "N D_null", np.asarray(projector) @ gains.D_null,
-                                     gains.D_null))
+            projector = (
+                model.nullspace_projector(q, gains.lam)
+                if c in ("complete_control", "operational_space_control")
+                else model.nullspace_projector_static(q, gains.lam)
+            )
+            terms.append(
+                DampingTerm("controller.D_null", "N D_null", np.asarray(projector) @ gains.D_null, gains.D_null)
+            )
     return [t for t in terms if np.all(np.isfinite(t.matrix)) and np.any(t.matrix != 0)]
 
 
@@ -122,7 +147,7 @@ def _sampled_growth(minv: np.ndarray, total: np.ndarray, dt: float) -> float:
 
 def _rk4_growth(z: np.ndarray) -> float:
     """max |R(z)| of classic RK4, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24."""
-    return float(np.max(np.abs(1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24)))
+    return float(np.max(np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)))
 
 
 def _largest_scale(passes, hi: float = 1.0) -> float:
@@ -174,11 +199,13 @@ def check_sampled_limits(scenario: Scenario, model, gains: ResolvedGains, points
             else:
                 largest = "the other damping gains break it alone"
             raise ScenarioError(
-                scenario.path, worst.field,
+                scenario.path,
+                worst.field,
                 f"breaks the sampled damping limit at {where}: dt * lambda_max(M^-1 {worst.expression}"
                 f"{' + the others' if len(terms) > 1 else ''}) = {rate:.3g}, which must stay below "
                 f"{SAMPLED_LIMIT:g}: the torque is held over each step of {dt:g} s, so this damping overshoots "
-                f"and the speed grows every step; {largest}")
+                f"and the speed grows every step; {largest}",
+            )
         _check_plant(scenario, model, q, minv, where)
 
 
@@ -189,10 +216,13 @@ def _check_plant(scenario: Scenario, model, q, minv: np.ndarray, where: str) -> 
     rate = dt * float(np.max(np.abs(np.linalg.eigvals(minv @ friction))))
     if rate > RK4_REAL_LIMIT:
         scale = RK4_REAL_LIMIT / rate
-        raise ScenarioError(scenario.path, "joint_damping",
-                            f"breaks RK4's stability limit at {where}: dt * lambda_max(M^-1 B) = {rate:.3g}, which "
-                            f"must stay below {RK4_REAL_LIMIT:.4g}; the joint friction passes there scaled by at most "
-                            f"{scale:.4g}")
+        raise ScenarioError(
+            scenario.path,
+            "joint_damping",
+            f"breaks RK4's stability limit at {where}: dt * lambda_max(M^-1 B) = {rate:.3g}, which "
+            f"must stay below {RK4_REAL_LIMIT:.4g}; the joint friction passes there scaled by at most "
+            f"{scale:.4g}",
+        )
     w = scenario.wall
     if w is None:
         return
@@ -211,8 +241,15 @@ def _check_plant(scenario: Scenario, model, q, minv: np.ndarray, where: str) -> 
         field, value, what = "wall.damping", w.damping * scale, f"dt * c a = {dt * w.damping * a:.3g}"
     else:
         scale = _largest_scale(lambda s: growth(s * w.stiffness, w.damping) <= 1.0 + _ROUNDING)
-        field, value, what = "wall.stiffness", w.stiffness * scale, f"dt * sqrt(k a) = {dt * np.sqrt(w.stiffness * a):.3g}"
-    raise ScenarioError(scenario.path, field,
-                        f"breaks RK4's stability limit for the contact at {where} (a = w^T M^-1 w = {a:.3g} per kg, "
-                        f"{what}): the wall's spring-damper is integrated by the RK4 stages and would grow every "
-                        f"step; the largest {field.split('.')[1]} that passes there is {value:.4g}")
+        field, value, what = (
+            "wall.stiffness",
+            w.stiffness * scale,
+            f"dt * sqrt(k a) = {dt * np.sqrt(w.stiffness * a):.3g}",
+        )
+    raise ScenarioError(
+        scenario.path,
+        field,
+        f"breaks RK4's stability limit for the contact at {where} (a = w^T M^-1 w = {a:.3g} per kg, "
+        f"{what}): the wall's spring-damper is integrated by the RK4 stages and would grow every "
+        f"step; the largest {field.split('.')[1]} that passes there is {value:.4g}",
+    )

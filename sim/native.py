@@ -1,9 +1,17 @@
 """The C inner loop (sim/csrc) loaded with cffi in ABI mode.
 
-build/sim/libsim_<robot>.so holds sim_loop.c compiled together with the
-generated generated/c/<robot>.c (rules in mk/sim.mk). The cdef is read from
-sim_loop.h itself, so the Python and C views of the structs cannot drift.
+libsim_<robot>.so holds sim_loop.c compiled together with the robot's
+generated C; sim/build.py builds it on first use into a cache folder keyed by
+the hash of its sources, flags and compiler, and reuses it afterwards. The
+cdef is read from sim_loop.h itself, so the Python and C views of the structs
+cannot drift; controller codes and the parameter layout are the manifest's
+(api/<robot>.json), the very table the loop was compiled from.
+
+    load_from(DIR, robot)   the loop of a robot generated into DIR
+    load(robot)             the loop of a robot in the repository's generated/
+    for_robot(Robot)        the loop of a robot file (generated/, else the cache: sim/api.py)
 """
+
 from __future__ import annotations
 
 import functools
@@ -14,20 +22,29 @@ from pathlib import Path
 import cffi
 import numpy as np
 
+from . import api as manifest
+from . import build
+
 ROOT = Path(__file__).resolve().parent.parent
 HEADER = Path(__file__).resolve().parent / "csrc" / "sim_loop.h"
-BUILD_DIR = ROOT / "build" / "sim"
+BUILD_DIR = manifest.CACHE_DIR
 
-CONTROLLER_CODES = {
-    "none": 0, "gravity_compensation": 1, "joint_pd": 2, "joint_pd_uncompensated": 3,
-    "cartesian_impedance": 4, "complete_control": 5, "complete_control_static": 6,
-    "complete_control_report": 7, "operational_space_control": 8,
-}
 # Record arrays: name -> columns per row (n means the joint count).
 RECORD_FIELDS = {
-    "q": "n", "dq": "n", "q_meas": "n", "dq_meas": "n", "tau": "n", "tau_task": "n", "tau_hat": "n",
-    "tau_contact": "n", "tau_friction": "n", "pose": 3, "tcp_velocity": 3, "contact_force": 2,
-    "penetration": 1, "manipulability": 2,
+    "q": "n",
+    "dq": "n",
+    "q_meas": "n",
+    "dq_meas": "n",
+    "tau": "n",
+    "tau_task": "n",
+    "tau_hat": "n",
+    "tau_contact": "n",
+    "tau_friction": "n",
+    "pose": 3,
+    "tcp_velocity": 3,
+    "contact_force": 2,
+    "penetration": 1,
+    "manipulability": 2,
 }
 
 
@@ -56,25 +73,62 @@ def _cdef_text() -> str:
 class NativeLoop:
     ffi: cffi.FFI
     lib: object
-    path: Path
+    path: Path  # the library (in the build cache)
     dof: int
+    api: manifest.Api  # the manifest it was built from
+    flags: tuple[str, ...]
+
+    def controller_code(self, name: str) -> int:
+        """The code of controller `name` in this robot's table."""
+        try:
+            return self.api.controllers[name].code
+        except KeyError:
+            raise SimulationError(
+                f"{self.api.manifest_path}: robot {self.api.robot} has no controller {name!r} "
+                f"(it has {', '.join(self.api.controllers)})"
+            ) from None
 
 
-def library_path(robot_name: str, build_dir: Path = BUILD_DIR) -> Path:
-    return Path(build_dir) / f"libsim_{robot_name}.so"
-
-
-@functools.lru_cache(maxsize=None)
-def load(robot_name: str, build_dir: Path = BUILD_DIR) -> NativeLoop:
-    """The loop library of robot_name from build_dir (make sim-lib SIM_BUILD=... builds another)."""
-    path = library_path(robot_name, build_dir)
-    if not path.exists():
-        raise SimulationError(f"{path}: missing; build it with `make sim-lib` (a robot other than the checked-in "
-                              f"one: `make sim-lib SIM_EXTRA_ROBOTS=<its robot file>`)")
+@functools.cache
+def _open(path: Path) -> tuple[cffi.FFI, object]:
     ffi = cffi.FFI()
     ffi.cdef(_cdef_text())
-    lib = ffi.dlopen(str(path))
-    return NativeLoop(ffi=ffi, lib=lib, path=path, dof=int(lib.sim_dof()))
+    return ffi, ffi.dlopen(str(path))
+
+
+def load_from(generated, robot_name: str, native: bool | None = None, cache: Path = BUILD_DIR) -> NativeLoop:
+    """The loop library of robot_name generated into the folder `generated`, built into the
+    cache on first use (native: None = SIM_NATIVE or the compiler's support, see sim/build.py)."""
+    try:
+        api = manifest.read(generated, robot_name)
+        built = build.build_library(api, native=native, cache=cache)
+    except manifest.GeneratedCodeError as exc:
+        raise SimulationError(str(exc)) from None
+    ffi, lib = _open(built.path)
+    loop = NativeLoop(ffi=ffi, lib=lib, path=built.path, dof=int(lib.sim_dof()), api=api, flags=built.flags)
+    if loop.dof != api.dof:
+        raise SimulationError(f"{built.path}: built for {loop.dof} joints, {api.manifest_path} has {api.dof}")
+    return loop
+
+
+def load(robot_name: str, generated=None, native: bool | None = None) -> NativeLoop:
+    """The loop library of robot_name from `generated` (default: the repository's generated/)."""
+    return load_from(manifest.GENERATED if generated is None else generated, robot_name, native)
+
+
+def for_robot(robot, generated=None, native: bool | None = None) -> NativeLoop:
+    """The loop library of a robot file's robot (sim/api.py: generated_folder)."""
+    try:
+        folder = manifest.generated_folder(robot, generated)
+    except manifest.GeneratedCodeError as exc:
+        raise SimulationError(str(exc)) from None
+    return load_from(folder, robot.name, native)
+
+
+def library_path(robot_name: str, generated=None) -> Path:
+    """Where the library of robot_name (in `generated`, default generated/) is, built or not."""
+    api = manifest.read(manifest.GENERATED if generated is None else generated, robot_name)
+    return build.library_folder(api) / f"libsim_{robot_name}.so"
 
 
 def _contiguous(a) -> np.ndarray:
@@ -85,21 +139,34 @@ def allocate_record(n: int, n_steps: int) -> dict[str, np.ndarray]:
     return {name: np.empty((n_steps + 1, n if cols == "n" else cols)) for name, cols in RECORD_FIELDS.items()}
 
 
-def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | None = None,
-        record: dict[str, np.ndarray] | None = None, build_dir: Path = BUILD_DIR) -> dict[str, np.ndarray]:
+def run(
+    robot: str | NativeLoop,
+    config: dict,
+    q0,
+    dq0,
+    n_steps: int,
+    timings: dict | None = None,
+    record: dict[str, np.ndarray] | None = None,
+) -> dict[str, np.ndarray]:
     """Run the C loop, then derive the output columns; config maps sim_config
     field names to values (arrays or scalars).
 
     Returns the record arrays, each (n_steps + 1, columns); timings (if given)
     gets the seconds of the loop ("loop") and of the derivation ("outputs").
     `record` may pass preallocated arrays (allocate_record), e.g. to time the
-    loop without first-touch page faults; build_dir selects another build of
-    the library. Raises SimulationError with the loop's one-line message on
-    failure.
+    loop without first-touch page faults. robot is a loaded library or the
+    name of a robot in generated/. Raises SimulationError with the loop's
+    one-line message on failure.
     """
-    native = load(robot_name, build_dir)
+    native = load(robot) if isinstance(robot, str) else robot
     ffi, n = native.ffi, native.dof
-    keep = []                                          # buffers must outlive the call
+    params = config.get("params")
+    if params is None or np.size(params) != native.lib.sim_param_count():
+        raise SimulationError(
+            f"config: params must hold the {native.lib.sim_param_count()} values of "
+            f"{native.api.manifest_path}'s layout, got {np.size(params) if params is not None else 0}"
+        )
+    keep = []  # buffers must outlive the call
 
     def buf(a):
         arr = _contiguous(a)
@@ -140,7 +207,13 @@ def run(robot_name: str, config: dict, q0, dq0, n_steps: int, timings: dict | No
 
 
 def is_available(robot_name: str) -> bool:
-    return library_path(robot_name).exists()
+    """Whether robot_name's loop can be had: generated in generated/ and a C compiler present."""
+    try:
+        manifest.read(manifest.GENERATED, robot_name)
+        build._tool_identity(build.CC)
+    except manifest.GeneratedCodeError:
+        return False
+    return True
 
 
-__all__ = ["CONTROLLER_CODES", "NativeLoop", "SimulationError", "is_available", "library_path", "load", "run"]
+__all__ = ["NativeLoop", "SimulationError", "for_robot", "is_available", "library_path", "load", "load_from", "run"]

@@ -7,6 +7,7 @@ Bit-exact Simulink random numbers are not needed; the generator is numpy's
 PCG64, seeded. The q and dq channels get independent streams spawned from
 the one seed (SeedSequence.spawn), so adding a dq channel does not change q.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,7 +19,7 @@ CHANNELS = ("q", "dq")
 
 def held_samples(channel: NoiseChannel, rng: np.random.Generator, n_steps: int, dt: float) -> np.ndarray:
     """(n_steps + 1, n) noise seen at t_k = k dt: the sample drawn at floor(t_k / Ts) Ts."""
-    hold = round(channel.sample_time / dt)            # steps per sample (validated whole)
+    hold = round(channel.sample_time / dt)  # steps per sample (validated whole)
     n_samples = n_steps // hold + 1
     std = np.sqrt(channel.power / channel.sample_time)
     draws = rng.standard_normal((n_samples, channel.power.size)) * std

@@ -5,6 +5,7 @@ Panels: joint angles, torques, TCP pose, TCP velocity, TCP path in the plane
 manipulability against its threshold. A scenario may list its panels;
 otherwise they follow from what the run contains.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,9 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .files import atomic_path  # noqa: E402
 from .gains import ResolvedGains  # noqa: E402
 from .scenario import CARTESIAN_CONTROLLERS, Scenario  # noqa: E402
-from .files import atomic_path  # noqa: E402
 from .trajectory import Trajectory  # noqa: E402
 
 PANEL_HEIGHT = 2.3
@@ -40,8 +41,8 @@ def default_panels(scenario: Scenario) -> tuple[str, ...]:
 
 def _joints(ax, tr, sc, gains):
     for i in range(tr.dof):
-        line, = ax.plot(tr.t, np.degrees(tr.q[:, i]), label=f"q{i + 1}")
-        if gains.q_d is not None:      # joint target; for a Cartesian law the q_d behind x_d = FK(q_d)
+        (line,) = ax.plot(tr.t, np.degrees(tr.q[:, i]), label=f"q{i + 1}")
+        if gains.q_d is not None:  # joint target; for a Cartesian law the q_d behind x_d = FK(q_d)
             ax.axhline(np.degrees(gains.q_d[i]), color=line.get_color(), ls="--", lw=0.8)
     ax.set_ylabel("joint angle (deg)")
 
@@ -54,7 +55,7 @@ def _torques(ax, tr, sc, gains):
 
 def _tcp_pose(ax, tr, sc, gains):
     for i, name in enumerate(("x", "y")):
-        line, = ax.plot(tr.t, tr.pose[:, i], label=name)
+        (line,) = ax.plot(tr.t, tr.pose[:, i], label=name)
         if gains.x_d is not None:
             ax.axhline(gains.x_d[i], color=line.get_color(), ls="--", lw=0.8)
     ax.set_ylabel("TCP position (m)")
@@ -71,7 +72,7 @@ def _tcp_velocity(ax, tr, sc, gains):
 
 def _observer(ax, tr, sc, gains):
     for i in range(tr.dof):
-        line, = ax.plot(tr.t, tr.tau_hat[:, i], label=f"estimate {i + 1}")
+        (line,) = ax.plot(tr.t, tr.tau_hat[:, i], label=f"estimate {i + 1}")
         ax.plot(tr.t, tr.tau_ext[:, i], color=line.get_color(), ls="--", lw=0.8, label=f"true {i + 1}")
     hit = np.nonzero(tr.penetration > 0)[0]
     if hit.size:
@@ -95,8 +96,14 @@ def _manipulability(ax, tr, sc, gains):
     ax.set_ylabel("manipulability")
 
 
-TIME_PANELS = {"joints": _joints, "torques": _torques, "tcp_pose": _tcp_pose, "tcp_velocity": _tcp_velocity,
-               "observer": _observer, "manipulability": _manipulability}
+TIME_PANELS = {
+    "joints": _joints,
+    "torques": _torques,
+    "tcp_pose": _tcp_pose,
+    "tcp_velocity": _tcp_velocity,
+    "observer": _observer,
+    "manipulability": _manipulability,
+}
 
 
 def _tcp_path(ax, tr, sc, gains):
@@ -125,8 +132,13 @@ def _tcp_path(ax, tr, sc, gains):
 def figure(scenario: Scenario, gains: ResolvedGains, tr: Trajectory):
     panels = default_panels(scenario)
     heights = [2.0 if p == "tcp_path" else 1.0 for p in panels]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(WIDTH, PANEL_HEIGHT * sum(heights) + 0.6),
-                             gridspec_kw={"height_ratios": heights}, squeeze=False)
+    fig, axes = plt.subplots(
+        len(panels),
+        1,
+        figsize=(WIDTH, PANEL_HEIGHT * sum(heights) + 0.6),
+        gridspec_kw={"height_ratios": heights},
+        squeeze=False,
+    )
     time_axes = []
     for ax, panel in zip(axes[:, 0], panels):
         if panel == "tcp_path":

@@ -5,6 +5,7 @@ file is written in one transaction (armgen/output.py) that replaces or removes
 only the files of the previous report's manifest, so a failure leaves the
 previous report untouched and nothing else in the folder is ever touched.
 """
+
 from __future__ import annotations
 
 import json
@@ -14,6 +15,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from armgen.output import OutputFolder
+from armgen.paths import resource
 from armgen.templates import render
 
 from . import verdicts
@@ -23,8 +25,8 @@ from .run import Run, simulate
 from .scenario import Scenario, load_scenario
 from .trajectory import write_csv
 
-SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
-FIGURE_WORKERS = 2          # the machine has 2 cores; figures dominate the report's wall time
+SCENARIO_DIR = resource("sim/scenarios")  # the repository's, or the installed copy (armgen/paths.py)
+FIGURE_WORKERS = 2  # the machine has 2 cores; figures dominate the report's wall time
 
 
 def discover(directory: Path = SCENARIO_DIR) -> list[Scenario]:
@@ -68,9 +70,11 @@ def build_summary(runs: list[Run]) -> dict:
             by_task[r.scenario.task].append(r)
     ctx = verdicts.Context({r.scenario.name: r for r in runs}, generated_model)
     tasks = [verdicts.summarize(task, by_task[task], ctx).to_json() for task in sorted(by_task)]
-    return {"tasks": tasks,
-            "matches": sum(t["verdict"] == "matches" for t in tasks),
-            "differs": sum(t["verdict"] == "differs" for t in tasks)}
+    return {
+        "tasks": tasks,
+        "matches": sum(t["verdict"] == "matches" for t in tasks),
+        "differs": sum(t["verdict"] == "differs" for t in tasks),
+    }
 
 
 def _fmt(v) -> str:
@@ -88,20 +92,26 @@ def render_html(summary: dict) -> str:
     return render("sim/index.html.j2", autoescape=True, summary=summary, fmt=_fmt)
 
 
-def make_report(out, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS,
-                force: bool = False) -> dict:
+def make_report(
+    out, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS, force: bool = False
+) -> dict:
     """Simulate the scenarios and write the report into ``out`` (a path, opened and checked before the
     first run, or an armgen.output.OutputFolder)."""
     t_start = time.perf_counter()
     scenarios = discover() if scenarios is None else scenarios
-    folder = out if isinstance(out, OutputFolder) else \
-        OutputFolder(out, "sim-report", tool="python -m sim report", force=force)
+    folder = (
+        out
+        if isinstance(out, OutputFolder)
+        else OutputFolder(out, "sim-report", tool="python -m sim report", force=force)
+    )
     runs = []
     for i, sc in enumerate(scenarios, 1):
         r = simulate(sc)
         runs.append(r)
-        log(f"[{i:2d}/{len(scenarios)}] task {sc.task or '-':>2} {sc.name:<45s} {sc.n_steps:7d} steps "
-            f"{r.wall_seconds * 1e3:7.1f} ms")
+        log(
+            f"[{i:2d}/{len(scenarios)}] task {sc.task or '-':>2} {sc.name:<45s} {sc.n_steps:7d} steps "
+            f"{r.wall_seconds * 1e3:7.1f} ms"
+        )
     t_sim = time.perf_counter()
     summary = build_summary(runs)
     with folder.transaction() as tx:

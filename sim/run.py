@@ -4,6 +4,7 @@ A run that still goes non-finite is diagnosed from the rows recorded before
 it: which quantity left its range first, how fast it grew, and which limit
 (sim.gains) the state it reached breaks.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,16 +25,25 @@ class Run:
     scenario: Scenario
     gains: ResolvedGains
     trajectory: Trajectory
-    wall_seconds: float           # time spent in the C loop (sim_run: the steps only)
+    wall_seconds: float  # time spent in the C loop (sim_run: the steps only)
     outputs_seconds: float = 0.0  # time spent deriving the output columns (sim_outputs)
 
 
+def loop_of(scenario: Scenario) -> native.NativeLoop:
+    """The loop library of the scenario's robot (its generated folder: sim.api)."""
+    try:
+        return native.for_robot(scenario.robot, scenario.generated)
+    except native.SimulationError as exc:
+        raise native.SimulationError(f"{scenario.path}: robot: {exc}") from None
+
+
 def robot_parameters(scenario: Scenario) -> np.ndarray:
-    """length[n], mass[n], com[n], inertia[n], gravity: the params layout of the generated code."""
-    links = scenario.robot.links
-    values = [link.length for link in links] + [link.mass for link in links] + \
-             [link.com for link in links] + [link.inertia for link in links] + [scenario.robot.gravity]
-    return np.array([float(v) for v in values])
+    """The robot's parameters in the layout of its generated code (the manifest's "params")."""
+    return loop_of(scenario).api.param_vector(scenario.robot)
+
+
+class _NO_LAW:
+    inputs: tuple[str, ...] = ()
 
 
 def _flat(a):
@@ -41,61 +51,86 @@ def _flat(a):
 
 
 def loop_config(scenario: Scenario, gains: ResolvedGains, noise: dict) -> dict:
-    """sim_config fields (sim/csrc/sim_loop.h) for this run."""
+    """sim_config fields (sim/csrc/sim_loop.h) for this run; the controller's code is its
+    robot's (the manifest's table). A law taking b (the friction it compensates) gets the
+    scenario's controller.friction, else the plant's joint damping."""
+    loop = loop_of(scenario)
+    friction = gains.friction
+    if friction is None and "b" in loop.api.controllers.get(gains.controller, _NO_LAW).inputs:
+        friction = scenario.joint_damping if scenario.controller.friction is None else scenario.controller.friction
     cfg = {
-        "dt": scenario.dt, "params": robot_parameters(scenario), "joint_damping": _flat(scenario.joint_damping),
-        "controller": native.CONTROLLER_CODES[gains.controller],
-        "q_d": _flat(gains.q_d), "K_p": _flat(gains.K_p), "K_d": _flat(gains.K_d),
-        "x_d": _flat(gains.x_d), "K": _flat(gains.K), "D": _flat(gains.D), "D_null": _flat(gains.D_null),
-        "k_s": gains.k_s, "m_threshold": gains.m_threshold, "eps": gains.eps, "lam": gains.lam,
-        "friction": _flat(gains.friction),
-        "K_I": _flat(gains.K_I), "noise_q": _flat(noise["q"]), "noise_dq": _flat(noise["dq"]),
+        "dt": scenario.dt,
+        "params": loop.api.param_vector(scenario.robot),
+        "joint_damping": _flat(scenario.joint_damping),
+        "controller": loop.controller_code(gains.controller),
+        "q_d": _flat(gains.q_d),
+        "K_p": _flat(gains.K_p),
+        "K_d": _flat(gains.K_d),
+        "x_d": _flat(gains.x_d),
+        "K": _flat(gains.K),
+        "D": _flat(gains.D),
+        "D_null": _flat(gains.D_null),
+        "k_s": gains.k_s,
+        "m_threshold": gains.m_threshold,
+        "eps": gains.eps,
+        "lam": gains.lam,
+        "friction": _flat(friction),
+        "K_I": _flat(gains.K_I),
+        "noise_q": _flat(noise["q"]),
+        "noise_dq": _flat(noise["dq"]),
         "wall_enabled": 0,
     }
     if scenario.wall is not None:
         w = scenario.wall
-        cfg.update(wall_enabled=1, wall_point=w.point, wall_normal=w.normal,
-                   wall_stiffness=w.stiffness, wall_damping=w.damping)
+        cfg.update(
+            wall_enabled=1, wall_point=w.point, wall_normal=w.normal, wall_stiffness=w.stiffness, wall_damping=w.damping
+        )
     return cfg
 
 
 def simulate(scenario: Scenario) -> Run:
     """Run the whole scenario in one C call. Raises native.SimulationError on
     failure, one line starting with the scenario's path."""
-    try:
-        model = generated_model(scenario.robot)
-    except native.SimulationError as exc:
-        raise native.SimulationError(f"{scenario.path}: robot: {exc}") from None
+    loop = loop_of(scenario)
+    model = generated_model(scenario.robot, scenario.generated)
     gains = resolve(scenario, model)
     check_sampled_limits(scenario, model, gains)
     noise = measurement_noise(scenario.noise, scenario.dof, scenario.n_steps, scenario.dt)
     cfg = loop_config(scenario, gains, noise)
     timings: dict = {}
     try:
-        record = native.run(scenario.robot.name, cfg, scenario.q0, scenario.dq0, scenario.n_steps, timings)
+        record = native.run(loop, cfg, scenario.q0, scenario.dq0, scenario.n_steps, timings)
     except native.SimulationError as exc:
         message = f"{scenario.path}: {exc}"
         if exc.status == native.SIM_NONFINITE_STATE and exc.record is not None and exc.rows >= 1:
             try:
-                with np.errstate(all="ignore"):     # the record holds huge values by construction
+                with np.errstate(all="ignore"):  # the record holds huge values by construction
                     message = diagnose_divergence(scenario, model, gains, exc.record, exc.rows)
             except (ArithmeticError, ValueError, np.linalg.LinAlgError):
-                pass                      # keep the loop's own line rather than lose the error
+                pass  # keep the loop's own line rather than lose the error
         raise native.SimulationError(message) from None
-    return Run(scenario=scenario, gains=gains, trajectory=from_record(record, scenario.dt),
-               wall_seconds=timings["loop"], outputs_seconds=timings["outputs"])
+    return Run(
+        scenario=scenario,
+        gains=gains,
+        trajectory=from_record(record, scenario.dt),
+        wall_seconds=timings["loop"],
+        outputs_seconds=timings["outputs"],
+    )
 
 
 # What each recorded quantity is, its unit and the scale below which it counts as in range.
-_QUANTITIES = (("q", "joint {j}'s angle", "rad", 1.0), ("dq", "joint {j}'s speed", "rad/s", 1.0),
-               ("tau", "joint {j}'s torque", "N m", 1.0))
+_QUANTITIES = (
+    ("q", "joint {j}'s angle", "rad", 1.0),
+    ("dq", "joint {j}'s speed", "rad/s", 1.0),
+    ("tau", "joint {j}'s torque", "N m", 1.0),
+)
 
 
 def diagnose_divergence(scenario: Scenario, model, gains: ResolvedGains, record: dict, rows: int) -> str:
     """One line for a run whose state went non-finite after `rows` finite rows:
     which quantity diverged first, how, and why if a limit at its last state says."""
     dt, last = scenario.dt, rows - 1
-    first = None                      # (row, name, index) of the earliest quantity beyond 1e3 x its early scale
+    first = None  # (row, name, index) of the earliest quantity beyond 1e3 x its early scale
     for name, _, _, floor in _QUANTITIES:
         series = np.abs(record[name][:rows])
         early = np.maximum(np.max(series[: max(1, rows // 10)], axis=0), floor)
@@ -103,26 +138,31 @@ def diagnose_divergence(scenario: Scenario, model, gains: ResolvedGains, record:
             beyond = np.nonzero(series[:, j] > 1e3 * early[j])[0]
             if beyond.size and (first is None or beyond[0] < first[0]):
                 first = (int(beyond[0]), name, j)
-    if first is None:                 # nothing left its range before the last step: the largest jump
-        name, j = max(((n, j) for n, *_ in _QUANTITIES for j in range(record[n].shape[1])),
-                      key=lambda nj: abs(record[nj[0]][last, nj[1]]) / max(abs(record[nj[0]][0, nj[1]]), 1.0))
+    if first is None:  # nothing left its range before the last step: the largest jump
+        name, j = max(
+            ((n, j) for n, *_ in _QUANTITIES for j in range(record[n].shape[1])),
+            key=lambda nj: abs(record[nj[0]][last, nj[1]]) / max(abs(record[nj[0]][0, nj[1]]), 1.0),
+        )
         first = (last, name, j)
     row, name, j = first
     label, unit = next((lab, u) for n, lab, u, _ in _QUANTITIES if n == name)
-    x = record[name][: rows, j]
+    x = record[name][:rows, j]
     span = min(20, last)
     growth = (abs(x[last]) / max(abs(x[last - span]), 1e-300)) ** (1.0 / span) if span else float("nan")
-    flips = span and np.all(np.sign(x[last - span + 1: last + 1]) != np.sign(x[last - span: last]))
-    what = (f"{label.format(j=j + 1)} ({name}[{j}]) diverged first: {x[row]:.3g} {unit} at t={row * dt:g} s"
-            + (f", {x[last]:.3g} at t={last * dt:g} s" if span else "")
-            + (f", x{growth:.3g} per step" if span and np.isfinite(growth) else "")
-            + (" with its sign flipping every step (a step-to-step, sampled-loop instability)" if flips else ""))
+    flips = span and np.all(np.sign(x[last - span + 1 : last + 1]) != np.sign(x[last - span : last]))
+    what = (
+        f"{label.format(j=j + 1)} ({name}[{j}]) diverged first: {x[row]:.3g} {unit} at t={row * dt:g} s"
+        + (f", {x[last]:.3g} at t={last * dt:g} s" if span else "")
+        + (f", x{growth:.3g} per step" if span and np.isfinite(growth) else "")
+        + (" with its sign flipping every step (a step-to-step, sampled-loop instability)" if flips else "")
+    )
     # Why: the limits at the last state before it left its range, still inside the input rules' bounds.
-    inside = (np.max(np.abs(record["q"][: row + 1]), axis=1) <= MAX_ANGLE) & \
-             (np.max(np.abs(record["dq"][: row + 1]), axis=1) <= MAX_SPEED)
+    inside = (np.max(np.abs(record["q"][: row + 1]), axis=1) <= MAX_ANGLE) & (
+        np.max(np.abs(record["dq"][: row + 1]), axis=1) <= MAX_SPEED
+    )
     onset = int(np.nonzero(inside)[0][-1]) if inside.any() else 0
     field, why = _cause(scenario, model, gains, record["q"][onset], record["tau"][onset], onset * dt)
-    return (f"{scenario.path}: {field}: the state became non-finite at t={rows * dt:g} s; {what}; {why}")
+    return f"{scenario.path}: {field}: the state became non-finite at t={rows * dt:g} s; {what}; {why}"
 
 
 def _cause(scenario: Scenario, model, gains: ResolvedGains, q, tau, t: float) -> tuple[str, str]:
@@ -148,12 +188,16 @@ def _cause(scenario: Scenario, model, gains: ResolvedGains, q, tau, t: float) ->
         grows = _sampled_loop_growth(minv, stiffness, damping, friction, scenario.dt)
         if grows > 1.0 + 1e-9 and _sampled_loop_growth(minv, 0 * stiffness, damping, friction, scenario.dt) <= 1 + 1e-9:
             omega = float(np.sqrt(np.max(np.abs(np.linalg.eigvals(minv @ stiffness)))))
-            return field, (f"why: linearized at {where}, the loop with its torque held over each step has a mode "
-                           f"growing x{grows:.4g} per step, and none without {field.split('.')[1]}: the held spring "
-                           f"(dt * omega = {scenario.dt * omega:.3g}, omega = {omega:.3g} rad/s) lags by half a step, "
-                           "which the damping there does not make up for; lower it or dt, or raise the damping")
-    return "run", (f"why unknown: linearized at {where} the sampled loop is stable; the torque there was "
-                   f"{np.max(np.abs(tau)):.3g} N m")
+            return field, (
+                f"why: linearized at {where}, the loop with its torque held over each step has a mode "
+                f"growing x{grows:.4g} per step, and none without {field.split('.')[1]}: the held spring "
+                f"(dt * omega = {scenario.dt * omega:.3g}, omega = {omega:.3g} rad/s) lags by half a step, "
+                "which the damping there does not make up for; lower it or dt, or raise the damping"
+            )
+    return "run", (
+        f"why unknown: linearized at {where} the sampled loop is stable; the torque there was "
+        f"{np.max(np.abs(tau)):.3g} N m"
+    )
 
 
 def _sampled_loop_growth(minv, stiffness, damping, friction, dt: float) -> float:
@@ -161,10 +205,10 @@ def _sampled_loop_growth(minv, stiffness, damping, friction, dt: float) -> float
     M q'' = tau - B q' integrated exactly over the step, tau = -K q - D q' held (zero-order hold)."""
     n = minv.shape[0]
     aug = np.zeros((3 * n, 3 * n))
-    aug[:n, n:2 * n] = np.eye(n)
-    aug[n:2 * n, n:2 * n] = -minv @ friction
-    aug[n:2 * n, 2 * n:] = minv
-    step = scipy.linalg.expm(aug * dt)          # [[Phi, Gamma], [0, I]] (Van Loan)
-    phi, gamma = step[:2 * n, :2 * n], step[:2 * n, 2 * n:]
+    aug[:n, n : 2 * n] = np.eye(n)
+    aug[n : 2 * n, n : 2 * n] = -minv @ friction
+    aug[n : 2 * n, 2 * n :] = minv
+    step = scipy.linalg.expm(aug * dt)  # [[Phi, Gamma], [0, I]] (Van Loan)
+    phi, gamma = step[: 2 * n, : 2 * n], step[: 2 * n, 2 * n :]
     closed = phi - gamma @ np.hstack([stiffness, damping])
     return float(np.max(np.abs(np.linalg.eigvals(closed))))

@@ -10,16 +10,22 @@ file is rejected before anything runs or is written.
 The file is read by the shared loader armgen.yaml_input (the robot file's
 limits and YAML 1.2 numbers: ``dt: 1e-3`` is a number); docs/input_rules.md
 lists every rule. Gains are given as a scalar (k I), a list (diagonal) or a
-list of rows (full matrix). A controller's ``eps`` and ``lam`` default to the
-generated functions' defaults (derive/codegen/spec.py). Design-time values that
+list of rows (full matrix). Which controllers a robot has, and which inputs
+each takes, is its manifest's controller table (api/<robot>.json, found by
+sim.api; the only part of validation that reads generated output, and only
+for a file with a controller); how a file gives each input is this module's
+(INPUT_KEYS). A controller's ``eps`` and ``lam`` default to the generated
+functions' defaults (the manifest's regularisers). Design-time values that
 need the model (K_d from the square-root design, x_d = FK(q_d)) stay symbolic
 here as :class:`DampingDesign` or ``x_d=None`` with ``q_d`` set, and are
 resolved by ``sim.gains``.
 """
+
 from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,9 +35,11 @@ from armgen.yaml_input import InputFileError, field_name, kind, load_yaml, short
 from derive.codegen.spec import EPS_AVOIDANCE_DEFAULT, LAM_DEFAULT
 from derive.robot import Robot, RobotFileError, load_robot
 
+from . import api as manifest
+
 DEFAULT_DT = 1e-3
 DEFAULT_OUTPUT_EVERY = 1e-2
-MAX_STEPS = 5_000_000          # 5e6 steps x ~40 doubles of record = 1.6 GB: the practical ceiling
+MAX_STEPS = 5_000_000  # 5e6 steps x ~40 doubles of record = 1.6 GB: the practical ceiling
 # The step: at least 1 ns (a subnormal dt such as 5e-324 carries one bit and makes
 # duration / dt overflow), at most 1 s (a step longer than any motion of an arm).
 DT_RANGE = (1e-9, 1.0)
@@ -41,29 +49,98 @@ DT_RANGE = (1e-9, 1.0)
 # channel's standard deviation sqrt(power / sample_time) obeys the same bound.
 MAX_ANGLE = 1e3
 MAX_SPEED = 1e3
-MAX_PATH = 4096                # PATH_MAX on Linux
+MAX_PATH = 4096  # PATH_MAX on Linux
 
-# Controller name -> (required keys, optional keys). Names are the generated functions.
-CONTROLLERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "none": ((), ()),
-    "gravity_compensation": ((), ()),
-    "joint_pd": (("K_p", "K_d"), ()),
-    "joint_pd_uncompensated": (("K_p", "K_d"), ()),
-    "cartesian_impedance": (("K", "D"), ()),
-    "complete_control": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
-    "complete_control_static": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
-    "complete_control_report": (("K", "D", "D_null"), ("k_s", "m_threshold", "eps", "lam")),
-    "operational_space_control": (("K", "D", "D_null"), ("lam", "friction")),
-}
-JOINT_TARGET_CONTROLLERS = ("joint_pd", "joint_pd_uncompensated")
-CARTESIAN_CONTROLLERS = ("cartesian_impedance", "complete_control", "complete_control_static",
-                         "complete_control_report", "operational_space_control")
+# How a scenario file gives each controller input the simulator knows, by the
+# input's name in the spec; a robot's manifest says which inputs each of its
+# controllers takes, so a new law with these inputs needs no edit here.
+STATE_INPUTS = ("q", "dq")  # the measurement: nothing to give
+TARGET_INPUTS = ("q_d", "x_d")  # q_d / q_d_deg; x_d, or a joint target (x_d = FK(q_d))
+GAIN_INPUTS = ("K_p", "K_d", "K", "D", "D_null")  # required gains (K_d: also a damping design)
+NUMBER_INPUTS = ("k_s", "m_threshold", "eps", "lam")  # optional, >= 0; default 0 or the law's regulariser default
+INPUT_KEYS = {"b": "friction"}  # optional; default the plant's joint_damping
+
+
+def controller_keys(controller: manifest.Controller) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(required keys, optional keys) of a controller's mapping besides type and its target."""
+    required = tuple(a for a in controller.inputs if a in GAIN_INPUTS)
+    optional = tuple(a for a in controller.inputs if a in NUMBER_INPUTS) + tuple(
+        INPUT_KEYS[a] for a in controller.inputs if a in INPUT_KEYS
+    )
+    return required, optional
+
+
+# Every controller of the manifests read so far (the spec names a law the same for every robot).
+_SEEN: dict[str, manifest.Controller] = {}
+
+
+def _remember(table: dict[str, manifest.Controller]) -> dict[str, manifest.Controller]:
+    _SEEN.update(table)
+    return table
+
+
+def _seen() -> dict[str, manifest.Controller]:
+    if not _SEEN:  # the report's arm's, before any scenario was read
+        for path in sorted((manifest.GENERATED / "api").glob("*.json")):
+            try:
+                _remember(manifest.read(manifest.GENERATED, path.stem).controllers)
+            except manifest.GeneratedCodeError:
+                pass
+    return _SEEN
+
+
+class _KnownControllers(Mapping):
+    """Controller name -> (required keys, optional keys), over the controllers known so far."""
+
+    def __getitem__(self, name: str):
+        return controller_keys(_seen()[name])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_seen())
+
+    def __len__(self) -> int:
+        return len(_seen())
+
+
+class _ControllersTaking:
+    """The known controllers that take input `name` (a law with a joint target q_d, a TCP target x_d)."""
+
+    def __init__(self, name: str):
+        self.name = name
+
+    def __contains__(self, controller) -> bool:
+        c = _seen().get(controller)
+        return c is not None and self.name in c.inputs
+
+    def __iter__(self) -> Iterator[str]:
+        return iter([c for c in _seen() if c in self])
+
+
+CONTROLLERS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = _KnownControllers()
+JOINT_TARGET_CONTROLLERS = _ControllersTaking("q_d")
+CARTESIAN_CONTROLLERS = _ControllersTaking("x_d")
 DAMPING_DESIGNS = ("sqrt_damping", "symmetric_damping")
 FIGURE_PANELS = ("joints", "torques", "tcp_pose", "tcp_velocity", "tcp_path", "observer", "manipulability")
 
-TOP_KEYS = ("task", "title", "robot", "duration", "dt", "q0", "q0_deg", "dq0", "dq0_deg",
-            "joint_damping", "controller", "observer", "wall", "noise", "output_every", "figures",
-            "report")
+TOP_KEYS = (
+    "task",
+    "title",
+    "robot",
+    "duration",
+    "dt",
+    "q0",
+    "q0_deg",
+    "dq0",
+    "dq0_deg",
+    "joint_damping",
+    "controller",
+    "observer",
+    "wall",
+    "noise",
+    "output_every",
+    "figures",
+    "report",
+)
 
 
 class ScenarioError(InputFileError):
@@ -73,6 +150,7 @@ class ScenarioError(InputFileError):
 @dataclass(frozen=True)
 class DampingDesign:
     """K_d designed at q0 from M(q0): 'sqrt_damping' (Problem 2.2.3) or 'symmetric_damping'."""
+
     method: str
     zeta: float
 
@@ -80,8 +158,8 @@ class DampingDesign:
 @dataclass(frozen=True)
 class Controller:
     type: str
-    q_d: np.ndarray | None = None          # joint target (rad); for Cartesian laws x_d = FK(q_d)
-    x_d: np.ndarray | None = None          # TCP target [x, y] (m)
+    q_d: np.ndarray | None = None  # joint target (rad); for Cartesian laws x_d = FK(q_d)
+    x_d: np.ndarray | None = None  # TCP target [x, y] (m)
     K_p: np.ndarray | None = None
     K_d: np.ndarray | DampingDesign | None = None
     K: np.ndarray | None = None
@@ -89,14 +167,15 @@ class Controller:
     D_null: np.ndarray | None = None
     k_s: float = 0.0
     m_threshold: float = 0.0
-    eps: float = EPS_AVOIDANCE_DEFAULT     # the generated laws' defaults (derive/codegen/spec.py), not copies
-    lam: float = LAM_DEFAULT
-    friction: np.ndarray | None = None     # operational_space_control's b (None: the plant's joint damping)
+    eps: float = EPS_AVOIDANCE_DEFAULT  # the generated laws' defaults (derive/codegen/spec.py); a parsed
+    lam: float = LAM_DEFAULT  # controller takes its law's from the manifest
+    friction: np.ndarray | None = None  # operational_space_control's b (None: the plant's joint damping)
 
 
 @dataclass(frozen=True)
 class Wall:
     """Half-plane {x : (x - point) . normal >= 0} is free space; normal is unit length."""
+
     point: np.ndarray
     normal: np.ndarray
     stiffness: float
@@ -105,7 +184,7 @@ class Wall:
 
 @dataclass(frozen=True)
 class NoiseChannel:
-    power: np.ndarray          # per joint, Simulink "noise power" (PSD height)
+    power: np.ndarray  # per joint, Simulink "noise power" (PSD height)
     sample_time: float
 
 
@@ -131,11 +210,12 @@ class Scenario:
     observer_gain: np.ndarray | None
     wall: Wall | None
     noise: Noise | None
-    output_every: int                      # record stride in steps for CSV and figures
+    output_every: int  # record stride in steps for CSV and figures
     task: int | None = None
     title: str = ""
     figures: tuple[str, ...] = ()
     report: dict = field(default_factory=dict)
+    generated: Path | None = None  # the folder of the robot's generated code, if given (sim.api)
 
     @property
     def name(self) -> str:
@@ -209,27 +289,33 @@ class _Reader:
         scale = float(np.max(np.abs(sym)))
         if not math.isfinite(scale) or scale > 1e150:
             # Beyond it the eigenvalues (and J^T K J in the law) overflow double.
-            self.fail(where, f"entries of magnitude up to {scale:g} are beyond 1e150, where the law's products "
-                             "overflow double")
+            self.fail(
+                where,
+                f"entries of magnitude up to {scale:g} are beyond 1e150, where the law's products overflow double",
+            )
         if np.min(np.linalg.eigvalsh(sym)) < -1e-12 * max(1.0, scale):
             self.fail(where, "must be positive semidefinite (a gain that pumps energy in)")
         return mat
 
-    def angles(self, data: dict, where: str, key: str, n: int, required: bool, default=None, bound=MAX_ANGLE,
-               unit="rad"):
+    def angles(
+        self, data: dict, where: str, key: str, n: int, required: bool, default=None, bound=MAX_ANGLE, unit="rad"
+    ):
         """`key` in radians or `key_deg` in degrees, exactly one of them; |value| <= bound (in rad or rad/s)."""
         rad, deg = key in data, f"{key}_deg" in data
         prefix = f"{where}." if where else ""
         if rad and deg:
             self.fail(f"{prefix}{key}", f"give {key} (rad) or {key}_deg (degrees), not both")
-        why = (f"{bound:g} {unit} ({math.degrees(bound):.0f} degrees{'/s' if unit != 'rad' else ''}): beyond it "
-               + ("a step dt dq no longer moves the joint in double and sin/cos lose their meaning" if unit == "rad"
-                  else "a step turns a joint by radians, which the integration cannot resolve"))
+        why = f"{bound:g} {unit} ({math.degrees(bound):.0f} degrees{'/s' if unit != 'rad' else ''}): beyond it " + (
+            "a step dt dq no longer moves the joint in double and sin/cos lose their meaning"
+            if unit == "rad"
+            else "a step turns a joint by radians, which the integration cannot resolve"
+        )
         if rad:
             return self.vector(f"{prefix}{key}", data[key], n, bound=bound, why=why)
         if deg:
-            return np.radians(self.vector(f"{prefix}{key}_deg", data[f"{key}_deg"], n,
-                                          bound=math.degrees(bound), why=why))
+            return np.radians(
+                self.vector(f"{prefix}{key}_deg", data[f"{key}_deg"], n, bound=math.degrees(bound), why=why)
+            )
         if required:
             self.fail(f"{prefix}{key}_deg", f"missing (give {key}_deg in degrees or {key} in radians)")
         return default
@@ -242,56 +328,78 @@ def _kind(value) -> str:
 def _steps(r: _Reader, where: str, span: float, dt: float, what: str) -> int:
     ratio = span / dt
     if not math.isfinite(ratio) or ratio > MAX_STEPS:
-        r.fail(where, f"{span:g} s is {ratio:g} steps of dt={dt:g}, more than the limit of {MAX_STEPS} "
-                      "(raise dt or shorten the span)")
+        r.fail(
+            where,
+            f"{span:g} s is {ratio:g} steps of dt={dt:g}, more than the limit of {MAX_STEPS} "
+            "(raise dt or shorten the span)",
+        )
     k = round(ratio)
     if k < 1 or abs(k * dt - span) > 1e-9 * max(span, dt):
         r.fail(where, f"must be a whole number of steps dt={dt:g}, got {span:g} ({span / dt:g} steps) {what}")
     return k
 
 
-def _controller(r: _Reader, raw, n: int) -> Controller:
+def _controller(r: _Reader, raw, n: int, table) -> Controller:
+    """The controller mapping; table() gives the robot's controller table (read only when needed)."""
     if raw is None:
         return Controller(type="none")
     if not isinstance(raw, dict):
         r.fail("controller", f"expected a mapping with a 'type', got {_kind(raw)}")
     ctype = raw.get("type")
-    if not isinstance(ctype, str) or ctype not in CONTROLLERS:
-        r.fail("controller.type", f"expected one of {', '.join(CONTROLLERS)}, got {short_repr(ctype)}")
-    required, optional = CONTROLLERS[ctype]
+    if ctype == "none":
+        r.mapping("controller", raw, ("type",))
+        return Controller(type="none")
+    controllers = table() if isinstance(ctype, str) else {}
+    if not isinstance(ctype, str) or ctype not in controllers:
+        r.fail("controller.type", f"expected one of {', '.join(controllers or _seen())}, got {short_repr(ctype)}")
+    law = controllers[ctype]
+    unknown = [
+        a
+        for a in law.inputs
+        if a not in STATE_INPUTS + TARGET_INPUTS + GAIN_INPUTS + NUMBER_INPUTS and a not in INPUT_KEYS
+    ]
+    if unknown:
+        r.fail("controller.type", f"{ctype} takes the input {unknown[0]}, which a scenario file has no key for")
+    required, optional = controller_keys(law)
     targets: tuple[str, ...] = ()
-    if ctype in JOINT_TARGET_CONTROLLERS:
+    if "q_d" in law.inputs:
         targets = ("q_d", "q_d_deg")
-    elif ctype in CARTESIAN_CONTROLLERS:
+    elif "x_d" in law.inputs:
         targets = ("x_d", "q_d", "q_d_deg")
     r.mapping("controller", raw, ("type",) + targets + required + optional)
     for key in required:
         if key not in raw:
             r.fail(f"controller.{key}", f"missing (required by {ctype})")
     kw: dict = {"type": ctype}
-    if ctype in JOINT_TARGET_CONTROLLERS:
+    if "q_d" in law.inputs:
         kw["q_d"] = r.angles(raw, "controller", "q_d", n, required=True)
-        kw["K_p"] = r.gain("controller.K_p", raw["K_p"], n)
-        kw["K_d"] = _damping(r, raw["K_d"], n)
-    elif ctype in CARTESIAN_CONTROLLERS:
+    elif "x_d" in law.inputs:
         q_d = r.angles(raw, "controller", "q_d", n, required=False)
         if ("x_d" in raw) == (q_d is not None):
             r.fail("controller.x_d", "give exactly one of x_d [x, y] or a joint target q_d / q_d_deg (x_d = FK(q_d))")
         kw["q_d"] = q_d
-        kw["x_d"] = r.vector("controller.x_d", raw["x_d"], 2) if "x_d" in raw else None
-        kw["K"] = r.gain("controller.K", raw["K"], 2)
-        kw["D"] = r.gain("controller.D", raw["D"], 2)
-        if "D_null" in required:
-            kw["D_null"] = r.gain("controller.D_null", raw["D_null"], n)
-            for key in ("k_s", "m_threshold", "eps", "lam"):
-                if key in raw and key in optional:
-                    kw[key] = r.number(f"controller.{key}", raw[key], minimum=0.0)
-            if kw.get("k_s", 0.0) > 0 and kw.get("m_threshold", 0.0) <= 0:
-                r.fail("controller.m_threshold", "must be > 0 when k_s > 0 (the avoidance is active below it)")
-            if kw.get("k_s", 0.0) > 0 and kw.get("eps", EPS_AVOIDANCE_DEFAULT) <= 0:
-                r.fail("controller.eps", "must be > 0 when k_s > 0 (it keeps the torque finite at m = 0)")
-        if "friction" in raw:
-            kw["friction"] = r.vector("controller.friction", raw["friction"], n, minimum=0.0)
+        kw["x_d"] = r.vector("controller.x_d", raw["x_d"], law.input("x_d")["size"]) if "x_d" in raw else None
+    for key in law.inputs:
+        if key == "K_d":
+            kw[key] = _damping(r, raw[key], n)
+        elif key in GAIN_INPUTS:
+            kw[key] = r.gain(f"controller.{key}", raw[key], law.input(key)["shape"][0])
+        elif key in NUMBER_INPUTS:
+            default = law.default(key)
+            kw[key] = (
+                r.number(f"controller.{key}", raw[key], minimum=0.0)
+                if key in raw
+                else 0.0
+                if default is None
+                else float(default)
+            )
+    if kw.get("k_s", 0.0) > 0 and kw.get("m_threshold", 0.0) <= 0:
+        r.fail("controller.m_threshold", "must be > 0 when k_s > 0 (the avoidance is active below it)")
+    if kw.get("k_s", 0.0) > 0 and kw.get("eps", EPS_AVOIDANCE_DEFAULT) <= 0:
+        r.fail("controller.eps", "must be > 0 when k_s > 0 (it keeps the torque finite at m = 0)")
+    for key, name in INPUT_KEYS.items():
+        if key in law.inputs and name in raw:
+            kw[name] = r.vector(f"controller.{name}", raw[name], law.input(key)["size"], minimum=0.0)
     return Controller(**kw)
 
 
@@ -299,7 +407,10 @@ def _damping(r: _Reader, raw, n: int):
     if isinstance(raw, dict):
         r.mapping("controller.K_d", raw, ("design", "zeta"))
         if raw.get("design") not in DAMPING_DESIGNS:
-            r.fail("controller.K_d.design", f"expected one of {', '.join(DAMPING_DESIGNS)}, got {short_repr(raw.get('design'))}")
+            r.fail(
+                "controller.K_d.design",
+                f"expected one of {', '.join(DAMPING_DESIGNS)}, got {short_repr(raw.get('design'))}",
+            )
         if "zeta" not in raw:
             r.fail("controller.K_d.zeta", "missing (the damping factor of the design)")
         return DampingDesign(raw["design"], r.number("controller.K_d.zeta", raw["zeta"], positive=True))
@@ -317,9 +428,12 @@ def _wall(r: _Reader, raw) -> Wall | None:
     length = float(np.hypot(*normal))
     if length < 1e-12:
         r.fail("wall.normal", "must not be the zero vector")
-    return Wall(point=r.vector("wall.point", raw["point"], 2), normal=normal / length,
-                stiffness=r.number("wall.stiffness", raw["stiffness"], positive=True),
-                damping=r.number("wall.damping", raw["damping"], minimum=0.0))
+    return Wall(
+        point=r.vector("wall.point", raw["point"], 2),
+        normal=normal / length,
+        stiffness=r.number("wall.stiffness", raw["stiffness"], positive=True),
+        damping=r.number("wall.damping", raw["damping"], minimum=0.0),
+    )
 
 
 def _noise(r: _Reader, raw, n: int, dt: float) -> Noise | None:
@@ -340,23 +454,30 @@ def _noise(r: _Reader, raw, n: int, dt: float) -> Noise | None:
             if sub not in ch:
                 r.fail(f"{where}.{sub}", "missing")
         power = ch["power"]
-        power = (r.vector(f"{where}.power", power, n, minimum=0.0) if isinstance(power, list)
-                 else np.full(n, r.number(f"{where}.power", power, minimum=0.0)))
+        power = (
+            r.vector(f"{where}.power", power, n, minimum=0.0)
+            if isinstance(power, list)
+            else np.full(n, r.number(f"{where}.power", power, minimum=0.0))
+        )
         ts = r.number(f"{where}.sample_time", ch["sample_time"], positive=True)
         _steps(r, f"{where}.sample_time", ts, dt, "(noise is held over whole steps)")
         std = float(np.sqrt(np.max(power) / ts))
         bound = MAX_ANGLE if key == "q" else MAX_SPEED
         if std > bound:
-            r.fail(f"{where}.power", f"gives a standard deviation sqrt(power / sample_time) = {std:g}, beyond "
-                                     f"{bound:g} {'rad' if key == 'q' else 'rad/s'} (the bound of the state itself)")
+            r.fail(
+                f"{where}.power",
+                f"gives a standard deviation sqrt(power / sample_time) = {std:g}, beyond "
+                f"{bound:g} {'rad' if key == 'q' else 'rad/s'} (the bound of the state itself)",
+            )
         channels[key] = NoiseChannel(power=power, sample_time=ts)
     if channels["q"] is None and channels["dq"] is None:
         r.fail("noise", "needs q and/or dq")
     return Noise(seed=seed, q=channels["q"], dq=channels["dq"])
 
 
-def parse_scenario(data, path) -> Scenario:
-    """Validate an already-parsed YAML document (robot path relative to the file)."""
+def parse_scenario(data, path, generated=None) -> Scenario:
+    """Validate an already-parsed YAML document (robot path relative to the file);
+    generated: the folder of the robot's generated code (default: found by sim.api)."""
     path = Path(path)
     r = _Reader(path)
     if data is None:
@@ -367,11 +488,13 @@ def parse_scenario(data, path) -> Scenario:
     if not isinstance(data["robot"], str) or not data["robot"]:
         r.fail("robot", f"expected a file path, got {_kind(data['robot'])}")
     if len(data["robot"]) > MAX_PATH or "\0" in data["robot"]:
-        r.fail("robot", f"not a usable file path (longer than {MAX_PATH} characters or holding a NUL): "
-                        f"{short_repr(data['robot'])}")
+        r.fail(
+            "robot",
+            f"not a usable file path (longer than {MAX_PATH} characters or holding a NUL): {short_repr(data['robot'])}",
+        )
     try:
         robot_path = (path.parent / data["robot"]).resolve()
-    except (OSError, RuntimeError, ValueError) as exc:     # e.g. a symlink loop
+    except (OSError, RuntimeError, ValueError) as exc:  # e.g. a symlink loop
         r.fail("robot", f"cannot resolve {short_repr(data['robot'])}: {exc}")
     try:
         robot = load_robot(robot_path)
@@ -390,14 +513,27 @@ def parse_scenario(data, path) -> Scenario:
     duration = r.number("duration", data["duration"], positive=True)
     dt = r.number("dt", data.get("dt", DEFAULT_DT), positive=True)
     if not DT_RANGE[0] <= dt <= DT_RANGE[1]:
-        r.fail("dt", f"must lie in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s (below 1 ns, e.g. a subnormal, the step "
-                     f"count overflows and t = k dt loses its digits), got {short_repr(data.get('dt'))}")
+        r.fail(
+            "dt",
+            f"must lie in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s (below 1 ns, e.g. a subnormal, the step "
+            f"count overflows and t = k dt loses its digits), got {short_repr(data.get('dt'))}",
+        )
     n_steps = _steps(r, "duration", duration, dt, "")
     q0 = r.angles(data, "", "q0", n, required=True)
     dq0 = r.angles(data, "", "dq0", n, required=False, default=np.zeros(n), bound=MAX_SPEED, unit="rad/s")
-    damping = (r.vector("joint_damping", data["joint_damping"], n, minimum=0.0) if "joint_damping" in data
-               else np.array([float(link.damping) for link in robot.links]))
-    controller = _controller(r, data.get("controller"), n)
+    damping = (
+        r.vector("joint_damping", data["joint_damping"], n, minimum=0.0)
+        if "joint_damping" in data
+        else np.array([float(link.damping) for link in robot.links])
+    )
+
+    def table() -> dict[str, manifest.Controller]:
+        try:
+            return _remember(manifest.for_robot(robot, generated).controllers)
+        except manifest.GeneratedCodeError as exc:
+            r.fail("robot", str(exc))
+
+    controller = _controller(r, data.get("controller"), n, table)
     observer_gain = None
     if "observer" in data:
         obs = r.mapping("observer", data["observer"], ("K_I",))
@@ -420,12 +556,29 @@ def parse_scenario(data, path) -> Scenario:
         r.fail("report.claim", f"expected text, got {_kind(report['claim'])}")
     if "stated" in report and not isinstance(report["stated"], dict):
         r.fail("report.stated", f"expected a mapping of the report's stated values, got {_kind(report['stated'])}")
-    return Scenario(path=path, robot=robot, robot_path=robot_path, duration=duration, dt=dt, n_steps=n_steps,
-                    q0=q0, dq0=dq0, joint_damping=damping, controller=controller, observer_gain=observer_gain,
-                    wall=_wall(r, data.get("wall")), noise=_noise(r, data.get("noise"), n, dt),
-                    output_every=stride, task=task, title=title, figures=tuple(figures), report=report)
+    return Scenario(
+        path=path,
+        robot=robot,
+        robot_path=robot_path,
+        duration=duration,
+        dt=dt,
+        n_steps=n_steps,
+        q0=q0,
+        dq0=dq0,
+        joint_damping=damping,
+        controller=controller,
+        observer_gain=observer_gain,
+        wall=_wall(r, data.get("wall")),
+        noise=_noise(r, data.get("noise"), n, dt),
+        output_every=stride,
+        task=task,
+        title=title,
+        figures=tuple(figures),
+        report=report,
+        generated=None if generated is None else Path(generated),
+    )
 
 
-def load_scenario(path) -> Scenario:
+def load_scenario(path, generated=None) -> Scenario:
     """Read and validate a scenario file. Raises ScenarioError with one line."""
-    return parse_scenario(load_yaml(path, ScenarioError), path)
+    return parse_scenario(load_yaml(path, ScenarioError), path, generated)

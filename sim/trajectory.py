@@ -6,6 +6,7 @@ behind the observer does not know: the wall's J^T F plus the joint friction
 -D dq. The observer estimates that sum, so it is the quantity its estimate is
 checked against; the two parts are kept as separate columns too.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,11 +29,11 @@ class Trajectory:
     tau_hat: np.ndarray
     tau_contact: np.ndarray
     tau_friction: np.ndarray
-    pose: np.ndarray             # x, y, phi
-    tcp_velocity: np.ndarray     # dx, dy, dphi
-    contact_force: np.ndarray    # Fx, Fy
-    penetration: np.ndarray      # (rows,)
-    manipulability: np.ndarray   # exact sqrt(det(Jt Jt^T))
+    pose: np.ndarray  # x, y, phi
+    tcp_velocity: np.ndarray  # dx, dy, dphi
+    contact_force: np.ndarray  # Fx, Fy
+    penetration: np.ndarray  # (rows,)
+    manipulability: np.ndarray  # exact sqrt(det(Jt Jt^T))
     manipulability_report: np.ndarray  # l1 l2 |sin q2|
 
     @property
@@ -48,7 +49,7 @@ class Trajectory:
         """The part of a complete_control torque beyond its impedance term (zero for other laws)."""
         return self.tau - self.tau_task
 
-    def every(self, stride: int) -> "Trajectory":
+    def every(self, stride: int) -> Trajectory:
         """Rows 0, stride, 2 stride, ... (the last row always kept)."""
         idx = np.arange(0, self.t.size, stride)
         if idx[-1] != self.t.size - 1:
@@ -85,19 +86,30 @@ class Trajectory:
 def from_record(record: dict[str, np.ndarray], dt: float) -> Trajectory:
     rows = record["q"].shape[0]
     return Trajectory(
-        t=np.arange(rows) * dt, q=record["q"], dq=record["dq"], q_meas=record["q_meas"],
-        dq_meas=record["dq_meas"], tau=record["tau"], tau_task=record["tau_task"], tau_hat=record["tau_hat"],
-        tau_contact=record["tau_contact"], tau_friction=record["tau_friction"], pose=record["pose"],
-        tcp_velocity=record["tcp_velocity"], contact_force=record["contact_force"],
-        penetration=record["penetration"][:, 0], manipulability=record["manipulability"][:, 0],
-        manipulability_report=record["manipulability"][:, 1])
+        t=np.arange(rows) * dt,
+        q=record["q"],
+        dq=record["dq"],
+        q_meas=record["q_meas"],
+        dq_meas=record["dq_meas"],
+        tau=record["tau"],
+        tau_task=record["tau_task"],
+        tau_hat=record["tau_hat"],
+        tau_contact=record["tau_contact"],
+        tau_friction=record["tau_friction"],
+        pose=record["pose"],
+        tcp_velocity=record["tcp_velocity"],
+        contact_force=record["contact_force"],
+        penetration=record["penetration"][:, 0],
+        manipulability=record["manipulability"][:, 0],
+        manipulability_report=record["manipulability"][:, 1],
+    )
 
 
 def write_csv(trajectory: Trajectory, path: Path) -> None:
     """Header row of column names, then one row per kept step; SI units, radians."""
     cols = trajectory.columns()
     header = ",".join(name for name, _ in cols)
-    data = np.column_stack([c for _, c in cols]) + 0.0      # + 0.0 turns -0.0 into 0.0
+    data = np.column_stack([c for _, c in cols]) + 0.0  # + 0.0 turns -0.0 into 0.0
 
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
         fh.write(header + "\n")

@@ -13,6 +13,7 @@ guard: every array is placed against an inaccessible page, once ending at it
 Prints one line per function; exits 1 if a state with finite inputs gave a
 non-finite output.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -26,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import codegen_helpers as h  # noqa: E402
+
 from armgen.modules import import_generated  # noqa: E402
 
 PAGE = mmap.PAGESIZE
@@ -45,7 +47,7 @@ class GuardedArrays:
         region = mmap.mmap(-1, (data_pages + 2) * PAGE)
         self.maps.append(region)
         base = ctypes.addressof(ctypes.c_char.from_buffer(region))
-        for page in (0, data_pages + 1):       # a guard page on both sides
+        for page in (0, data_pages + 1):  # a guard page on both sides
             if _libc.mprotect(base + page * PAGE, PAGE, 0) != 0:
                 raise OSError(ctypes.get_errno(), "mprotect failed")
         offset = (data_pages + 1) * PAGE - nbytes if at_end else PAGE
@@ -69,7 +71,7 @@ def batch_call(bindings, fn, arrays: dict, count: int) -> None:
 
 
 def bindings_robot(bindings) -> str:
-    return next(name for name in dir(bindings.lib) if name.endswith("_params_default"))[:-len("_params_default")]
+    return next(name for name in dir(bindings.lib) if name.endswith("_params_default"))[: -len("_params_default")]
 
 
 def main(lib_path: str, robot_file: str, generated: str, mode: str) -> int:
@@ -84,11 +86,13 @@ def main(lib_path: str, robot_file: str, generated: str, mode: str) -> int:
         finite = h.finite_states(hostile)
         calls = 0
         for count in counts:
-            for at_end in ((True, False) if mode == "guard" else (None,)):
+            for at_end in (True, False) if mode == "guard" else (None,):
+
                 def buffer(shape):
                     if mode == "guard":
                         return guards.array(shape, at_end)
                     return np.empty(shape, dtype=np.float64)
+
                 arrays = {}
                 for arg in fn.inputs:
                     if not arg.in_state:
@@ -99,14 +103,14 @@ def main(lib_path: str, robot_file: str, generated: str, mode: str) -> int:
                     arrays["s"] = buffer((count, 2 * n))
                     for k, name in enumerate(("sigma", "tau_hat")):
                         if name in hostile:
-                            arrays["s"][:, k * n:(k + 1) * n] = hostile[name][:count]
+                            arrays["s"][:, k * n : (k + 1) * n] = hostile[name][:count]
                         else:
-                            arrays["s"][:, k * n:(k + 1) * n] = np.nan   # observer_init must overwrite it
+                            arrays["s"][:, k * n : (k + 1) * n] = np.nan  # observer_init must overwrite it
                     outputs = [arrays["s"]]
                 else:
                     for arg in fn.outputs:
                         arrays[f"out:{arg.name}"] = buffer((count, max(arg.size, 1)))
-                        arrays[f"out:{arg.name}"][...] = np.nan        # every entry must be written
+                        arrays[f"out:{arg.name}"][...] = np.nan  # every entry must be written
                     outputs = [arrays[f"out:{arg.name}"] for arg in fn.outputs]
                 batch_call(bindings, fn, arrays, count)
                 calls += 1
@@ -115,8 +119,10 @@ def main(lib_path: str, robot_file: str, generated: str, mode: str) -> int:
                     bad = np.flatnonzero(finite[:count] & ~np.all(np.isfinite(rows), axis=1))
                     if bad.size:
                         failures += 1
-                        print(f"{fn.name}: count {count}: state {bad[0]} has finite inputs but a non-finite output "
-                              f"{rows[bad[0]].tolist()}")
+                        print(
+                            f"{fn.name}: count {count}: state {bad[0]} has finite inputs but a non-finite output "
+                            f"{rows[bad[0]].tolist()}"
+                        )
         print(f"{fn.name}: {calls} batch calls, counts {counts}")
     print(f"probe done: {failures} failures")
     return 1 if failures else 0

@@ -6,15 +6,17 @@ The oracle evaluates the derivation's own SymPy expressions (before CSE, chain
 rewrite or printing) with mpmath at 30 digits, so every target is compared
 against an independent code path.
 """
+
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
 import subprocess
 import zlib
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import mpmath
@@ -22,6 +24,7 @@ import numpy as np
 import sympy as sp
 
 from armgen.modules import import_generated
+from derive import bindings as bindings_builder
 from derive import derive_model, load_robot
 from derive.codegen.spec import FunctionSpec, ModuleSpec, build_spec
 
@@ -37,7 +40,7 @@ RTOL_FLOAT = 1e-5
 ORACLE_DIGITS = 30
 
 
-@lru_cache(maxsize=None)
+@cache
 def module_spec(robot_file: Path) -> ModuleSpec:
     robot = load_robot(robot_file)
     return build_spec(derive_model(robot.dof), robot)
@@ -51,7 +54,9 @@ def run(cmd, **kw) -> subprocess.CompletedProcess:
     """Run a command; on failure raise with its full output (the compiler's message)."""
     proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
     if proc.returncode != 0:
-        raise AssertionError(f"command failed ({proc.returncode}): {' '.join(map(str, cmd))}\n{proc.stdout}\n{proc.stderr}")
+        raise AssertionError(
+            f"command failed ({proc.returncode}): {' '.join(map(str, cmd))}\n{proc.stdout}\n{proc.stderr}"
+        )
     return proc
 
 
@@ -62,38 +67,58 @@ def build_flags(macro: str, real: str, fold: bool) -> list[str]:
     return flags
 
 
+def shared_library_job(sources, lib: Path, robot: str, real: str, fold: bool) -> list:
+    """The gcc command (strict warnings, -O2) that links sources into the shared library lib."""
+    return [
+        "gcc",
+        *STRICT,
+        "-O2",
+        "-fPIC",
+        "-shared",
+        *build_flags(robot.upper(), real, fold),
+        "-o",
+        lib,
+        *sources,
+        "-lm",
+    ]
+
+
 def compile_shared(c_dir: Path, robot: str, out: Path, real="double", fold=False, cc="gcc") -> Path:
     """The generated C (+ batch entry points) as a shared library, strict warnings on."""
     out.parent.mkdir(parents=True, exist_ok=True)
     sources = [c_dir / f"{robot}.c", c_dir / f"{robot}_batch.c"]
-    run([cc, *STRICT, "-O2", "-fPIC", "-shared", *build_flags(robot.upper(), real, fold),
-         "-o", out, *sources, "-lm"])
+    run([cc, *STRICT, "-O2", "-fPIC", "-shared", *build_flags(robot.upper(), real, fold), "-o", out, *sources, "-lm"])
     return out
 
 
-@lru_cache(maxsize=None)
-def bindings_recipe(robot_file: Path) -> dict[str, list[str]]:
-    """How `make bindings` builds the bindings library for a robot file (mk/codegen.mk,
-    `make bindings-flags`): {"simd": ["1"], "cc": [...], "cflags": [...], "sources": [...], "ldlibs": [...]}."""
-    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
-    proc = run(["make", "-s", "--no-print-directory", "-C", ROOT, "bindings-flags", f"ROBOT={robot_file}"], env=env)
-    recipe = {}
-    for line in proc.stdout.splitlines():
-        key, sep, value = line.partition(":")
-        if sep:
-            recipe[key.strip()] = value.split()
-    missing = {"simd", "cc", "cflags", "sources", "ldlibs"} - set(recipe)
-    if missing:
-        raise AssertionError(f"make bindings-flags did not print {sorted(missing)}:\n{proc.stdout}")
-    return recipe
+def api_manifest(folder: Path, robot: str) -> dict:
+    """The robot's API manifest, folder/api/<robot>.json."""
+    return json.loads((Path(folder) / "api" / f"{robot}.json").read_text(encoding="utf-8"))
 
 
-def bindings_command(c_dir: Path, robot_file: Path, out: Path, real: str = "double", extra=()) -> list:
+def bindings_recipe(folder: Path, robot: str) -> bindings_builder.Recipe:
+    """How `make bindings` (python -m derive.bindings) builds the library of folder's robot on this host."""
+    return bindings_builder.recipe(api_manifest(folder, robot))
+
+
+def bindings_command(c_dir: Path, robot: str, out: Path, real: str = "double", extra=()) -> list:
     """The compiler command of `make bindings` for the generated C in c_dir, output to out."""
-    recipe = bindings_recipe(robot_file)
-    robot = module_spec(robot_file).robot
-    return [*recipe["cc"], *recipe["cflags"], *extra, *build_flags(robot.upper(), real, False), "-shared",
-            "-o", out, *(c_dir / name for name in recipe["sources"]), *recipe["ldlibs"]]
+    folder = Path(c_dir).parent
+    api = api_manifest(folder, robot)
+    return bindings_builder.command(bindings_builder.recipe(api), folder, out, api, real, extra)
+
+
+def built_files(folder: Path) -> set[str]:
+    """What `make bindings` built into folder (owners bindings-*: the libraries and their manifests), relative
+    paths: compiled, not generated, so the byte-for-byte comparisons of a generated folder leave them out."""
+    from armgen.output import META, read_manifests
+
+    return {
+        rel
+        for owner, files in read_manifests(folder).items()
+        if owner.startswith("bindings-")
+        for rel in [*files, f"{META}/{owner}.json"]
+    }
 
 
 _MAKE_BINDINGS_BUILDS: dict = {}
@@ -102,14 +127,16 @@ _MAKE_BINDINGS_BUILDS: dict = {}
 def make_bindings_library(c_dir: Path, robot_file: Path, real: str = "double", extra: tuple = ()) -> Path:
     """The library `make bindings` would build from c_dir, compiled once per process
     (several test modules use it) into a temporary folder removed at exit."""
-    key = (Path(c_dir).resolve(), Path(robot_file).resolve(), real, tuple(extra))
+    robot = module_spec(robot_file).robot
+    key = (Path(c_dir).resolve(), robot, real, tuple(extra))
     if key not in _MAKE_BINDINGS_BUILDS:
         import atexit
         import tempfile
+
         folder = Path(tempfile.mkdtemp(prefix="make_bindings-"))
         atexit.register(shutil.rmtree, folder, True)
-        lib = folder / f"lib{module_spec(robot_file).robot}_{real}.so"
-        run(bindings_command(c_dir, robot_file, lib, real, extra))
+        lib = folder / f"lib{robot}_{real}.so"
+        run(bindings_command(c_dir, robot, lib, real, extra))
         _MAKE_BINDINGS_BUILDS[key] = lib
     return _MAKE_BINDINGS_BUILDS[key]
 
@@ -122,10 +149,10 @@ def batch_chunk(batch_c: Path, robot: str) -> int:
     return int(m.group(1))
 
 
-def header_cdef(c_dir: Path, robot: str, real: str) -> str:
-    """The header after the preprocessor: plain declarations cffi can parse."""
-    proc = run(["gcc", "-E", "-P", f"-D{robot.upper()}_REAL={real}", c_dir / f"{robot}.h"])
-    return proc.stdout
+def manifest_cdef(c_dir: Path, robot: str, real: str) -> str:
+    """The cffi declarations of the generated C: the manifest's "cdef" (api/<robot>.json beside c/), which
+    the bindings use too; test_codegen_cdef.py checks it against the header itself."""
+    return api_manifest(Path(c_dir).parent, robot)["cdef"].replace("{REAL}", real)
 
 
 # ------------------------------------------------------------------ inputs
@@ -133,13 +160,27 @@ def header_cdef(c_dir: Path, robot: str, real: str) -> str:
 # Ranges of the random inputs, by argument name; gains are full (non-symmetric)
 # matrices so that a transposed layout shows up.
 RANGES = {
-    "q": (-np.pi, np.pi), "dq": (-2.0, 2.0), "tau": (-10.0, 10.0),
-    "q_d": (-np.pi, np.pi), "K_p": (-40.0, 40.0), "K_d": (-10.0, 10.0),
-    "x_d": (-1.0, 1.0), "K": (-60.0, 60.0), "D": (-20.0, 20.0), "D_null": (-5.0, 5.0),
-    "k_s": (0.0, 2.0), "m_threshold": (0.0, 0.15), "eps": (1e-3, 1e-1), "lam": (0.05, 0.5),
-    "b": (0.0, 3.0), "K_I": (-10.0, 10.0), "dt": (1e-4, 1e-2), "sigma": (-5.0, 5.0), "tau_hat": (-5.0, 5.0),
+    "q": (-np.pi, np.pi),
+    "dq": (-2.0, 2.0),
+    "tau": (-10.0, 10.0),
+    "q_d": (-np.pi, np.pi),
+    "K_p": (-40.0, 40.0),
+    "K_d": (-10.0, 10.0),
+    "x_d": (-1.0, 1.0),
+    "K": (-60.0, 60.0),
+    "D": (-20.0, 20.0),
+    "D_null": (-5.0, 5.0),
+    "k_s": (0.0, 2.0),
+    "m_threshold": (0.0, 0.15),
+    "eps": (1e-3, 1e-1),
+    "lam": (0.05, 0.5),
+    "b": (0.0, 3.0),
+    "K_I": (-10.0, 10.0),
+    "dt": (1e-4, 1e-2),
+    "sigma": (-5.0, 5.0),
+    "tau_hat": (-5.0, 5.0),
 }
-SINGULAR_FRACTION = 0.1     # states with q2 and/or q3 at 0 or pi: stretched, folded
+SINGULAR_FRACTION = 0.1  # states with q2 and/or q3 at 0 or pi: stretched, folded
 
 
 def sample_inputs(fn: FunctionSpec, n: int, seed: int, count: int = N_STATES) -> dict[str, np.ndarray]:
@@ -162,7 +203,7 @@ def sample_inputs(fn: FunctionSpec, n: int, seed: int, count: int = N_STATES) ->
 
 
 HUGE_ANGLE = 1e30
-HOSTILE_PERIOD = 8          # by state index i: i % 8 == 3 huge angles, == 5 a NaN, == 6 an Inf
+HOSTILE_PERIOD = 8  # by state index i: i % 8 == 3 huge angles, == 5 a NaN, == 6 an Inf
 
 
 def hostile_inputs(fn: FunctionSpec, n: int, seed: int, count: int) -> dict[str, np.ndarray]:
@@ -178,7 +219,7 @@ def hostile_inputs(fn: FunctionSpec, n: int, seed: int, count: int) -> dict[str,
             out["q"][i] = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 1.0, n) * HUGE_ANGLE
         elif kind in (5, 6):
             name, j = entries[(i // HOSTILE_PERIOD) % len(entries)]
-            flat = out[name].reshape(count, -1)         # a view: writes land in out[name]
+            flat = out[name].reshape(count, -1)  # a view: writes land in out[name]
             flat[i, j] = np.nan if kind == 5 else rng.choice([-np.inf, np.inf])
     return out
 
@@ -216,7 +257,7 @@ def params_tuple(module: ModuleSpec, values: dict) -> dict:
 
 # ------------------------------------------------------------------ oracle
 
-UNIT_ROUNDOFF = {"double": 2.0 ** -53, "float": 2.0 ** -24}
+UNIT_ROUNDOFF = {"double": 2.0**-53, "float": 2.0**-24}
 _REALS = tuple(UNIT_ROUNDOFF)
 
 
@@ -278,7 +319,7 @@ class DagEvaluator:
             fa = abs(float(a))
             if exp.is_Integer:
                 k = int(exp)
-                v = a ** k
+                v = a**k
                 fv = abs(float(v))
                 if k > 0:
                     return v, tuple(k * fa ** (k - 1) * ba[r] + (k - 1) * fv for r in range(2))
@@ -293,7 +334,7 @@ class DagEvaluator:
                     out.append(min(spread, (ba[r] / UNIT_ROUNDOFF[real]) ** 0.5) + fv)
                 return v, tuple(out)
             ev, _ = self(exp)
-            v = a ** ev
+            v = a**ev
             fv = abs(float(v))
             return v, tuple(abs(float(ev)) * fv / fa * ba[r] + fv for r in range(2))
         if isinstance(e, (sp.sin, sp.cos)):
@@ -310,19 +351,26 @@ class DagEvaluator:
             raise ValueError(f"no Piecewise branch holds in {e}")
         if isinstance(e, sp.core.relational.Relational):
             lhs, rhs = self(e.lhs)[0], self(e.rhs)[0]
-            return {"<": lhs < rhs, "<=": lhs <= rhs, ">": lhs > rhs, ">=": lhs >= rhs,
-                    "==": lhs == rhs, "!=": lhs != rhs}[e.rel_op], zero
+            return {
+                "<": lhs < rhs,
+                "<=": lhs <= rhs,
+                ">": lhs > rhs,
+                ">=": lhs >= rhs,
+                "==": lhs == rhs,
+                "!=": lhs != rhs,
+            }[e.rel_op], zero
         raise TypeError(f"oracle cannot evaluate {type(e).__name__}: {e}")
 
 
 @dataclass
 class Reference:
     """Oracle values and rounding-error bounds (in units of u), per output."""
+
     values: list
-    bounds: dict                # real -> list like values
+    bounds: dict  # real -> list like values
     unit_roundoff: dict
 
-    def for_real(self, real: str) -> "Reference":
+    def for_real(self, real: str) -> Reference:
         return Reference(self.values, {real: self.bounds[real]}, {real: UNIT_ROUNDOFF[real]})
 
 
@@ -350,21 +398,24 @@ def oracle(robot_file: Path, fn: FunctionSpec, inputs: dict, params: dict) -> Re
         out, k = [], 0
         for arg in fn.outputs:
             size = max(arg.size, 1)
-            out.append(table[:, k:k + size].reshape((count, *arg.shape)))
+            out.append(table[:, k : k + size].reshape((count, *arg.shape)))
             k += size
         return out
-    return Reference(split(rows), {real: split(np.array(b, dtype=np.float64)) for real, b in bounds.items()},
-                     dict(UNIT_ROUNDOFF))
+
+    return Reference(
+        split(rows), {real: split(np.array(b, dtype=np.float64)) for real, b in bounds.items()}, dict(UNIT_ROUNDOFF)
+    )
 
 
-ROUNDING_SLACK = 16     # the generated code evaluates a rewritten tree; allow this multiple of the bound
+ROUNDING_SLACK = 16  # the generated code evaluates a rewritten tree; allow this multiple of the bound
 
 
-MAX_SHARE_ON_BOUND = 0.05   # states that may pass through the rounding bound instead of rtol
+MAX_SHARE_ON_BOUND = 0.05  # states that may pass through the rounding bound instead of rtol
 
 
-def assert_matches(target: str, fn: FunctionSpec, got: list, ref: Reference, inputs: dict, rtol: float,
-                   real: str = "double") -> None:
+def assert_matches(
+    target: str, fn: FunctionSpec, got: list, ref: Reference, inputs: dict, rtol: float, real: str = "double"
+) -> None:
     """Each output array, state by state: normwise relative error <= rtol, or,
     where the computation itself is ill-conditioned (cancellation, a damped
     Gram matrix near a singularity), error <= ROUNDING_SLACK * u * bound with
@@ -392,7 +443,8 @@ def assert_matches(target: str, fn: FunctionSpec, got: list, ref: Reference, inp
                 f"{target}: {fn.name} output {arg.name}[{j}] ({arg.labels[j]}) differs in {bad.size} of {count} states; "
                 f"worst state {i}: expected {flat_r[i, j]!r}, got {flat_g[i, j]!r} "
                 f"(normwise relative error {err[i]:.3g} > {rtol:g}, and above {ROUNDING_SLACK} x the rounding bound "
-                f"{u * flat_b[i, j]:.3g}); inputs {state}")
+                f"{u * flat_b[i, j]:.3g}); inputs {state}"
+            )
         share = float(np.mean(~relative_ok))
         if share > MAX_SHARE_ON_BOUND:
             err = np.max(diff, axis=1) / np.maximum(norms, 1e-300)
@@ -400,14 +452,17 @@ def assert_matches(target: str, fn: FunctionSpec, got: list, ref: Reference, inp
             raise AssertionError(
                 f"{target}: {fn.name} output {arg.name}: {share:.1%} of {count} states miss the {rtol:g} relative "
                 f"tolerance (at most {MAX_SHARE_ON_BOUND:.0%} may pass through the rounding bound); worst state {i} "
-                f"has normwise relative error {err[i]:.3g}")
+                f"has normwise relative error {err[i]:.3g}"
+            )
 
 
 # ------------------------------------------------------------------ C through cffi
 
+
 @dataclass
 class CBuild:
     """One build of the generated C, callable function by function (scalar entry points)."""
+
     module: ModuleSpec
     real: str
     fold: bool
@@ -447,7 +502,9 @@ class CBuild:
                 state = ffi.new(f"{robot}_observer_state *")
                 for arg in fn.inputs:
                     if arg.in_state:
-                        getattr(state, arg.name)[0:arg.size] = np.ravel(inputs[arg.name][i]).astype(self.dtype).tolist()
+                        getattr(state, arg.name)[0 : arg.size] = (
+                            np.ravel(inputs[arg.name][i]).astype(self.dtype).tolist()
+                        )
                 c_fn(*args, p, state)
                 for k, arg in enumerate(fn.outputs):
                     outs[k][i] = np.array(list(getattr(state, arg.name))).reshape(arg.shape)
@@ -461,8 +518,9 @@ class CBuild:
 
 def load_build(module: ModuleSpec, c_dir: Path, lib_path: Path, real: str, fold: bool) -> CBuild:
     import cffi
+
     ffi = cffi.FFI()
-    ffi.cdef(header_cdef(c_dir, module.robot, real))
+    ffi.cdef(manifest_cdef(c_dir, module.robot, real))
     return CBuild(module, real, fold, ffi, ffi.dlopen(str(lib_path)))
 
 
@@ -481,13 +539,26 @@ def env_without_hashseed(seed: int) -> dict:
 
 # "bindings" runs on the strict portable build; "make_bindings(_float)" on the
 # library as `make bindings` builds it (the SIMD unity build where available).
-TARGETS = ("numpy", "c_double", "c_double_folded", "c_float", "c_float_folded", "bindings",
-           "make_bindings", "make_bindings_float", "casadi")
+TARGETS = (
+    "numpy",
+    "c_double",
+    "c_double_folded",
+    "c_float",
+    "c_float_folded",
+    "bindings",
+    "make_bindings",
+    "make_bindings_float",
+    "casadi",
+)
 FLOAT_TARGETS = ("c_float", "c_float_folded", "make_bindings_float")
 MAKE_BINDINGS = {"make_bindings": "double", "make_bindings_float": "float"}
 FOLDED_TARGETS = ("c_double_folded", "c_float_folded")
-BUILDS = {"c_double": ("double", False), "c_double_folded": ("double", True),
-          "c_float": ("float", False), "c_float_folded": ("float", True)}
+BUILDS = {
+    "c_double": ("double", False),
+    "c_double_folded": ("double", True),
+    "c_float": ("float", False),
+    "c_float_folded": ("float", True),
+}
 
 
 def compile_all(jobs: list[list], parallel: int = 2) -> None:
@@ -496,8 +567,14 @@ def compile_all(jobs: list[list], parallel: int = 2) -> None:
     while pending or running:
         while pending and len(running) < parallel:
             cmd = pending.pop(0)
-            running.append((cmd, subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE,
-                                                  stderr=subprocess.STDOUT, text=True)))
+            running.append(
+                (
+                    cmd,
+                    subprocess.Popen(
+                        [str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+                    ),
+                )
+            )
         cmd, proc = running.pop(0)
         out, _ = proc.communicate()
         if proc.returncode != 0:
@@ -520,8 +597,7 @@ class TargetSet:
         jobs, libs = [], {}
         for target, (real, fold) in BUILDS.items():
             lib = build_dir / f"lib{robot}_{target}.so"
-            jobs.append(["gcc", *STRICT, "-O2", "-fPIC", "-shared", *build_flags(robot.upper(), real, fold),
-                         "-o", lib, *sources, "-lm"])
+            jobs.append(shared_library_job(sources, lib, robot, real, fold))
             libs[target] = lib
         build_dir.mkdir(parents=True, exist_ok=True)
         compile_all(jobs)
@@ -546,12 +622,15 @@ class TargetSet:
         if target in self.builds:
             return self.builds[target].call(fn, inputs, params)
         if target in ("numpy", "bindings") or target in MAKE_BINDINGS:
-            mod = {"numpy": self.numpy, "bindings": self.bindings}.get(target) or self.make_bindings(MAKE_BINDINGS[target])
+            mod = {"numpy": self.numpy, "bindings": self.bindings}.get(target) or self.make_bindings(
+                MAKE_BINDINGS[target]
+            )
             p = None if params is None else self.numpy.Params(**params_tuple(self.module, params))
             out = getattr(mod, fn.name)(*args, params=p)
             return list(out) if isinstance(out, tuple) else [out]
         if target == "casadi":
             import casadi
+
             f = casadi.Function.load(str(self.casadi_dir / f"{fn.name}.casadi"))
             values = params if params is not None else {p.symbol: p.value for p in self.module.params}
             pvec = [float(values[p.symbol]) for p in self.module.params]
@@ -572,7 +651,7 @@ class TargetSet:
                 r = np.array(r)
                 if len(arg.shape) == 2:
                     rows, ncols = arg.shape
-                    outs.append(np.stack([r[:, k * ncols:(k + 1) * ncols] for k in range(count)]))
+                    outs.append(np.stack([r[:, k * ncols : (k + 1) * ncols] for k in range(count)]))
                 else:
                     outs.append(r.T.reshape((count, *arg.shape)))
             return outs
@@ -588,7 +667,7 @@ def seed_of(name: str) -> int:
     return zlib.crc32(name.encode())
 
 
-@lru_cache(maxsize=None)
+@cache
 def reference(robot_file, name: str, folded: bool):
     """(fn, inputs, params, oracle), cached across targets. Inputs are float32
     values, so the float builds see exactly what the oracle sees."""

@@ -4,6 +4,7 @@ The repository root goes on sys.path so that `import derive` (and later the
 generated packages) works however pytest is started (`pytest`, `python -m
 pytest`, from any directory).
 """
+
 import sys
 from pathlib import Path
 

@@ -4,9 +4,10 @@ the robot files, seeded random states and assertions that name the entry.
 Derivations are cached per link count and compiled numeric functions per
 (robot, expression, inputs), so a whole test session derives each arm once.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -16,19 +17,19 @@ from sympy.printing.numpy import NumPyPrinter
 from derive import Robot, derive_model, load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
-ARM3 = ROOT / "robots" / "planar3.yaml"     # the report's arm
-ARM4 = ROOT / "robots" / "planar4.yaml"     # unequal links, masses and centres of mass
+ARM3 = ROOT / "robots" / "planar3.yaml"  # the report's arm
+ARM4 = ROOT / "robots" / "planar4.yaml"  # unequal links, masses and centres of mass
 
-N_STATES = 100                              # random states per numeric check
+N_STATES = 100  # random states per numeric check
 
 
-@lru_cache(maxsize=None)
+@cache
 def model(n: int):
     """The symbolic model of an n-link arm (derived once per session)."""
     return derive_model(n)
 
 
-@lru_cache(maxsize=None)
+@cache
 def robot(path: Path):
     return load_robot(path)
 
@@ -37,11 +38,26 @@ def arguments(m, name: str) -> list[sp.Symbol]:
     """The flat (row-major) symbol list of one named input of model m."""
     s, k = m.state, m.gains
     table = {
-        "q": s.q, "dq": s.dq, "ddq": s.ddq, "tau": s.tau,
-        "q_d": k.q_d, "K_p": k.k_p, "K_d": k.k_d, "x_d": k.x_d, "K": k.k_t, "D": k.d_t,
-        "D_null": k.d_null, "K_I": k.k_i,
-        "k_s": k.k_s, "m_threshold": k.m_threshold, "eps": k.eps, "lam": k.lam, "dt": k.dt,
-        "sigma": m.sigma, "tau_hat": m.tau_hat, "tau_ext": m.tau_ext,
+        "q": s.q,
+        "dq": s.dq,
+        "ddq": s.ddq,
+        "tau": s.tau,
+        "q_d": k.q_d,
+        "K_p": k.k_p,
+        "K_d": k.k_d,
+        "x_d": k.x_d,
+        "K": k.k_t,
+        "D": k.d_t,
+        "D_null": k.d_null,
+        "K_I": k.k_i,
+        "k_s": k.k_s,
+        "m_threshold": k.m_threshold,
+        "eps": k.eps,
+        "lam": k.lam,
+        "dt": k.dt,
+        "sigma": m.sigma,
+        "tau_hat": m.tau_hat,
+        "tau_ext": m.tau_ext,
     }
     value = table[name]
     return list(value) if isinstance(value, sp.MatrixBase) else [value]
@@ -72,7 +88,7 @@ class NumericArm:
         raw = compile_numeric(flat, expr, self.values)
         shape = expr.shape if isinstance(expr, sp.MatrixBase) else None
         if shape is not None and shape[1] == 1:
-            shape = (shape[0],)                 # column vectors come back 1-D
+            shape = (shape[0],)  # column vectors come back 1-D
 
         def evaluate(*arrays):
             if len(arrays) != len(inputs):
@@ -112,7 +128,7 @@ def compile_numeric(args: list[sp.Symbol], expr, values: dict):
         outputs.append(printer.doprint(out))
     lines.append(f"    return [{', '.join(outputs)}]")
     namespace = {"numpy": np}
-    exec("\n".join(lines), namespace)              # noqa: S102 (our own printed code)
+    exec("\n".join(lines), namespace)  # noqa: S102 (our own printed code)
     return namespace["_numeric"]
 
 
@@ -122,7 +138,7 @@ def _check_free(expr, known, args):
         raise ValueError(f"inputs {[str(a) for a in args]} leave free symbols {sorted(map(str, free))}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def arm(path: Path = ARM3) -> NumericArm:
     return NumericArm(path)
 
@@ -152,7 +168,8 @@ def assert_close(what: str, got, expected, atol: float, rtol: float = 0.0, where
         label = f"{what}[{', '.join(map(str, idx))}]" if idx else what
         raise AssertionError(
             f"{label}{where}: expected {expected[idx]:.15g}, got {got[idx]:.15g}, "
-            f"|diff| = {abs(got[idx] - expected[idx]):.3g} > {atol + rtol * abs(expected[idx]):.3g}")
+            f"|diff| = {abs(got[idx] - expected[idx]):.3g} > {atol + rtol * abs(expected[idx]):.3g}"
+        )
 
 
 def at(q, dq=None) -> str:
@@ -182,7 +199,7 @@ def trig_normal_form(expr, q) -> sp.Expr:
     numerator = sp.expand(numerator)
     if numerator == 0:
         return sp.Integer(0)
-    circle = [sv ** 2 + cv ** 2 - 1 for sv, cv in zip(s_vars, c_vars)]
+    circle = [sv**2 + cv**2 - 1 for sv, cv in zip(s_vars, c_vars)]
     _, remainder = sp.reduced(numerator, circle, *s_vars, *c_vars, order="lex")
     return sp.expand(remainder)
 
@@ -190,8 +207,9 @@ def trig_normal_form(expr, q) -> sp.Expr:
 def assert_trig_identity(what: str, lhs, rhs, q) -> None:
     """lhs == rhs as functions of q (entrywise for matrices), decided exactly."""
     lhs, rhs = sp.sympify(lhs), sp.sympify(rhs)
-    if isinstance(lhs, sp.MatrixBase) != isinstance(rhs, sp.MatrixBase) or \
-            (isinstance(lhs, sp.MatrixBase) and lhs.shape != rhs.shape):
+    if isinstance(lhs, sp.MatrixBase) != isinstance(rhs, sp.MatrixBase) or (
+        isinstance(lhs, sp.MatrixBase) and lhs.shape != rhs.shape
+    ):
         raise AssertionError(f"{what}: shapes differ")
     pairs = zip(lhs, rhs) if isinstance(lhs, sp.MatrixBase) else [(lhs, rhs)]
     for idx, (a, b) in enumerate(pairs):
@@ -201,8 +219,9 @@ def assert_trig_identity(what: str, lhs, rhs, q) -> None:
             raise AssertionError(f"{label}: lhs - rhs reduces to {rest}, not 0")
 
 
-def simulate_observer(a: NumericArm, dt: float, duration: float, tau_ext, k_i: float = 10.0,
-                      report_coriolis: bool = False):
+def simulate_observer(
+    a: NumericArm, dt: float, duration: float, tau_ext, k_i: float = 10.0, report_coriolis: bool = False
+):
     """Run the discrete momentum observer along a simulated motion of arm a.
 
     Plant: rigid-body forward dynamics (RK4, step dt, torque held over the step)
@@ -250,8 +269,9 @@ def simulate_observer(a: NumericArm, dt: float, duration: float, tau_ext, k_i: f
     return dt * np.arange(1, steps + 1), history, fastest
 
 
-def settle_impedance(a: NumericArm, q0, x_d, k: float = 40.0, d: float = 15.0, gravity_compensation: bool = True,
-                     duration: float = 60.0):
+def settle_impedance(
+    a: NumericArm, q0, x_d, k: float = 40.0, d: float = 15.0, gravity_compensation: bool = True, duration: float = 60.0
+):
     """Rest state of the translational impedance law (Task 8 gains by default).
 
     Plant: rigid-body forward dynamics plus the robot file's joint viscous
@@ -275,8 +295,9 @@ def settle_impedance(a: NumericArm, q0, x_d, k: float = 40.0, d: float = 15.0, g
             tau = tau + grav(q)
         return np.concatenate([dq, fd(q, dq, tau - friction * dq)])
 
-    sol = solve_ivp(rhs, (0.0, duration), np.concatenate([np.asarray(q0, dtype=float), np.zeros(n)]),
-                    rtol=1e-9, atol=1e-9)
+    sol = solve_ivp(
+        rhs, (0.0, duration), np.concatenate([np.asarray(q0, dtype=float), np.zeros(n)]), rtol=1e-9, atol=1e-9
+    )
     if not sol.success:
         raise RuntimeError(f"integration failed: {sol.message}")
     return sol.y[:n, -1], float(np.linalg.norm(sol.y[n:, -1]))
@@ -285,10 +306,10 @@ def settle_impedance(a: NumericArm, q0, x_d, k: float = 40.0, d: float = 15.0, g
 # ---------------------------------------------------------------- Task 8 as printed in the report
 
 TASK8_Q0_DEG = [-90.0, -45.0, 0.0]
-PRINTED_J_REACHABLE = [[-0.5000, -0.4455, -0.1125], [-0.0000, 0.3289, 0.3138], [1.0, 1.0, 1.0]]   # x_d = [0, 0.5]
+PRINTED_J_REACHABLE = [[-0.5000, -0.4455, -0.1125], [-0.0000, 0.3289, 0.3138], [1.0, 1.0, 1.0]]  # x_d = [0, 0.5]
 PRINTED_J_UNREACHABLE = [[0.4828, 0.1494, -0.0863], [-0.5577, -0.5577, -0.3220], [1.0, 1.0, 1.0]]  # x_d = [0, 1.5]
 PRINTED_DET_REACHABLE = -0.1103
-PRINTED_DET_UNREACHABLE = -0.0153          # erratum 2: the printed matrix has det -0.0786
+PRINTED_DET_UNREACHABLE = -0.0153  # erratum 2: the printed matrix has det -0.0786
 
 
 def joint_angles_from_pose_jacobian(j, lengths):

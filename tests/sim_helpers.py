@@ -5,11 +5,12 @@ solve_ivp at tight tolerance).
 Runs are cached per (scenario, overrides), so a session simulates each
 configuration once however many tests look at it.
 """
+
 from __future__ import annotations
 
 import copy
 import json
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +27,13 @@ SCENARIOS = ROOT / "sim" / "scenarios"
 ARM3 = ROOT / "robots" / "planar3.yaml"
 
 
-@lru_cache(maxsize=None)
+@cache
 def numpy_module():
     """The generated numpy module generated/python/arm3.py: a code path separate from the C the loop runs."""
     return import_generated(ROOT / "generated" / "python" / "arm3.py", "generated_arm3_numpy")
 
 
-@lru_cache(maxsize=None)
+@cache
 def scenario_data(name: str) -> dict:
     return yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text(encoding="utf-8"))
 
@@ -54,7 +55,7 @@ def _merge(base: dict, overrides: dict) -> dict:
     return out
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cached_run(name: str, overrides_json: str):
     data = _merge(scenario_data(name), json.loads(overrides_json))
     return simulate(inline_scenario(data, name))
@@ -70,7 +71,7 @@ def run_inline(data: dict):
     return _cached_run_inline(json.dumps(data, sort_keys=True))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cached_run_inline(data_json: str):
     return simulate(inline_scenario(json.loads(data_json)))
 
@@ -86,10 +87,12 @@ def free_motion(q0_deg, duration: float, dt: float = 1e-3, joint_damping=None, d
 
 # --- oracle: energy from the symbolic model (SymPy, not the generated C) ------
 
-@lru_cache(maxsize=None)
+
+@cache
 def energy_functions(n: int = 3):
     """(T(q, dq), V(q)) of the robot file arm3 as numpy functions, from derive's SymPy."""
     from derive import load_robot
+
     m = derive_model(n)
     values = m.params.values(load_robot(ARM3))
     q, dq = list(m.state.q), list(m.state.dq)
@@ -100,11 +103,11 @@ def energy_functions(n: int = 3):
 
 # --- oracle: MuJoCo ------------------------------------------------------------
 
+
 def mujoco_free_motion(robot, q0, dq0, joint_damping, duration: float, dt: float) -> np.ndarray:
     """Joint angles at t = 0, dt, ..., duration from MuJoCo's RK4 (rows x n)."""
     import mujoco
     from mujoco import rollout
-
     from mujoco_oracle import mjcf
 
     model = mujoco.MjModel.from_xml_string(mjcf(robot, joint_damping, dt))
@@ -118,15 +121,17 @@ def mujoco_free_motion(robot, q0, dq0, joint_damping, duration: float, dt: float
     mujoco.mj_getState(model, data, state0, spec)
     states, _ = rollout.rollout(model, data, state0[None, :], nstep=n_steps)
     # FULLPHYSICS = [time, qpos, qvel, act, ...]; rollout returns the states after each step.
-    q = states[0, :, 1:1 + model.nq]
+    q = states[0, :, 1 : 1 + model.nq]
     return np.vstack([q0, q])
 
 
 # --- oracle: scipy solve_ivp at tight tolerance --------------------------------
 
+
 def reference_free_motion(model, q0, dq0, joint_damping, t_eval: np.ndarray) -> np.ndarray:
     """q at t_eval from DOP853 (rtol = atol = 1e-12) on the generated forward dynamics + friction."""
     from scipy.integrate import solve_ivp
+
     n = len(q0)
     damping = np.asarray(joint_damping, dtype=float)
 
@@ -134,8 +139,9 @@ def reference_free_motion(model, q0, dq0, joint_damping, t_eval: np.ndarray) -> 
         q, dq = x[:n], x[n:]
         return np.concatenate([dq, model.forward_dynamics(q, dq, -damping * dq)])
 
-    sol = solve_ivp(rate, (t_eval[0], t_eval[-1]), np.concatenate([q0, dq0]), method="DOP853",
-                    rtol=1e-12, atol=1e-12, t_eval=t_eval)
+    sol = solve_ivp(
+        rate, (t_eval[0], t_eval[-1]), np.concatenate([q0, dq0]), method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t_eval
+    )
     assert sol.success, sol.message
     return sol.y[:n].T
 
@@ -144,6 +150,7 @@ def reference_zoh(model, control, q0, dq0, joint_damping, dt: float, n_steps: in
     """Sampled-data reference: tau = control(q_k, dq_k) held over each step, each step
     integrated by DOP853 at rtol = atol = 1e-12. Rows of [q, dq] at t_k."""
     from scipy.integrate import solve_ivp
+
     n = len(q0)
     damping = np.asarray(joint_damping, dtype=float)
     x = np.concatenate([q0, dq0]).astype(float)
@@ -166,5 +173,6 @@ def worst(name: str, got: np.ndarray, want: np.ndarray, t: np.ndarray | None = N
     diff = np.abs(np.asarray(got) - np.asarray(want))
     idx = np.unravel_index(np.argmax(diff), diff.shape)
     at = f" at t = {t[idx[0]]:.4g} s" if t is not None else ""
-    return (f"{name}{list(idx)} = {np.asarray(got)[idx]:.12g} vs {np.asarray(want)[idx]:.12g} "
-            f"(|diff| {diff[idx]:.3g}){at}")
+    return (
+        f"{name}{list(idx)} = {np.asarray(got)[idx]:.12g} vs {np.asarray(want)[idx]:.12g} (|diff| {diff[idx]:.3g}){at}"
+    )

@@ -1,15 +1,16 @@
 """armgen.modules.import_generated, the one loader of generated modules: a good
 file imports without touching sys.path or sys.modules; a missing or broken
 file is refused in one line naming the file."""
+
 from __future__ import annotations
 
 import sys
 
 import numpy as np
 import pytest
+from sim_helpers import ROOT
 
 from armgen.modules import GeneratedModuleError, import_generated
-from sim_helpers import ROOT
 
 ARM3_PY = ROOT / "generated" / "python" / "arm3.py"
 
@@ -22,7 +23,7 @@ def test_generated_module_imports_without_registering():
     x = module.fk(np.zeros(3))
     assert x[0] == pytest.approx(sum(module.DEFAULT_PARAMS.length)) and x[1] == pytest.approx(0.0)
     assert "_test_modules_arm3" not in sys.modules and sys.path == path_before
-    assert import_generated(ARM3_PY) is not module          # two loads, two modules: nothing cached
+    assert import_generated(ARM3_PY) is not module  # two loads, two modules: nothing cached
 
 
 @pytest.mark.parametrize("case", ["missing", "folder", "syntax", "raises"])
@@ -41,6 +42,10 @@ def test_missing_or_broken_module_is_one_line(tmp_path, case):
         import_generated(path)
     message = str(err.value)
     assert message.startswith(f"{path}: <module>: ") and "\n" not in message
-    want = {"missing": "no such file", "folder": "is a folder", "syntax": "SyntaxError",
-            "raises": "RuntimeError: line one\\nline two"}[case]
+    want = {
+        "missing": "no such file",
+        "folder": "is a folder",
+        "syntax": "SyntaxError",
+        "raises": "RuntimeError: line one\\nline two",
+    }[case]
     assert want in message

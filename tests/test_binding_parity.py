@@ -9,27 +9,28 @@ shape (B, n), or broadcast) give the same values in both, and per-state
 parameters give, state by state, what a call with that state's parameters
 gives (docs/c_api.md, "Python arguments").
 """
+
 from __future__ import annotations
 
 import re
 from fractions import Fraction
 
+import codegen_helpers as h
 import numpy as np
 import pytest
 
-import codegen_helpers as h
 from armgen.modules import import_generated
 
 MODULE = h.module_spec(h.ARM3)
 N = MODULE.n
 FUNCTIONS = {fn.name: fn for fn in MODULE.functions}
-RTOL = 1e-10        # numpy and C evaluate the same expressions; sin/cos and rounding order may differ
+RTOL = 1e-10  # numpy and C evaluate the same expressions; sin/cos and rounding order may differ
 SEED = 77
 
 
 @pytest.fixture(scope="module")
 def modules():
-    library = h.ROOT / "build" / "c" / "libarm3.so"
+    library = h.GENERATED / "python" / "libarm3.so"  # where the bindings look (beside themselves)
     if not library.exists():
         pytest.fail(f"{library} missing: build it with `make bindings`")
     numpy_module = import_generated(h.GENERATED / "python" / "arm3.py", "_parity_numpy")
@@ -60,7 +61,7 @@ def outcome(mod, fn, args: dict, params=None):
     """("ok", outputs) or ("error", type name, message) of one call."""
     try:
         out = getattr(mod, fn.name)(*(args[a.name] for a in fn.inputs), params=params)
-    except Exception as exc:        # noqa: BLE001 - the type is what is compared
+    except Exception as exc:  # noqa: BLE001 - the type is what is compared
         return ("error", type(exc).__name__, str(exc))
     return ("ok", [np.asarray(o, dtype=np.float64) for o in (out if isinstance(out, tuple) else (out,))])
 
@@ -69,10 +70,13 @@ def assert_same_refusal(modules, fn, args, params, argument: str, got_text: str 
     """Both modules raise ValueError with one message naming fn, the argument and what it got."""
     results = {name: outcome(mod, fn, args, params) for name, mod in modules.both()}
     for name, res in results.items():
-        assert res[0] == "error" and res[1] == "ValueError", \
+        assert res[0] == "error" and res[1] == "ValueError", (
             f"{name}: {fn.name}({argument} bad) should raise ValueError, got {res[:2]} {res[2] if res[0] == 'error' else ''}"
+        )
     message = results["numpy"][2]
-    assert results["bindings"][2] == message, f"{fn.name}: messages differ:\n  numpy:    {message}\n  bindings: {results['bindings'][2]}"
+    assert results["bindings"][2] == message, (
+        f"{fn.name}: messages differ:\n  numpy:    {message}\n  bindings: {results['bindings'][2]}"
+    )
     assert message.startswith(f"{fn.name}: {argument} must "), message
     if got_text is not None:
         assert f"got {got_text}" in message, message
@@ -98,10 +102,15 @@ def bad_values(shape: tuple) -> list[tuple[str, object, str]]:
     """(what, value, start of the 'got' text) of values that are not real numbers a double holds."""
     full = lambda x: np.full(shape, x, dtype=object).tolist() if shape else x  # noqa: E731
     ragged = [[0.1, 0.2], [0.3]] if shape else [[0.1], []]
-    return [("text", full("abc"), "str 'abc'"), ("numeric text", full("0.5"), "str '0.5'"),
-            ("None", full(None), "NoneType None"), ("bool", full(True), "bool True"),
-            ("complex", full(1 + 2j), "complex (1+2j)"), ("ragged", ragged, None),
-            ("an int beyond the double range", full(10 ** 400), "int 1000000000")]
+    return [
+        ("text", full("abc"), "str 'abc'"),
+        ("numeric text", full("0.5"), "str '0.5'"),
+        ("None", full(None), "NoneType None"),
+        ("bool", full(True), "bool True"),
+        ("complex", full(1 + 2j), "complex (1+2j)"),
+        ("ragged", ragged, None),
+        ("an int beyond the double range", full(10**400), "int 1000000000"),
+    ]
 
 
 @pytest.mark.parametrize("name", list(FUNCTIONS))
@@ -184,9 +193,13 @@ def assert_close(a: list, b: list, what: str) -> None:
 def per_state_params(modules, rng, batch: int):
     default = modules.numpy.DEFAULT_PARAMS
     scale = lambda v: np.asarray(v) * rng.uniform(0.5, 1.5, (batch,) + np.shape(v))  # noqa: E731
-    return default._replace(length=scale(default.length), mass=scale(default.mass),
-                            com=scale(default.com), inertia=scale(default.inertia),
-                            gravity=scale(default.gravity))
+    return default._replace(
+        length=scale(default.length),
+        mass=scale(default.mass),
+        com=scale(default.com),
+        inertia=scale(default.inertia),
+        gravity=scale(default.gravity),
+    )
 
 
 def row(params, i: int):
@@ -241,13 +254,15 @@ def test_ints_lists_and_fractions_are_accepted_alike(modules):
 def test_the_documented_messages_are_the_ones_raised(modules):
     """docs/c_api.md quotes three messages; both modules raise exactly those."""
     doc = (h.ROOT / "docs" / "c_api.md").read_text(encoding="utf-8")
-    section = doc[doc.index("## Python arguments"):doc.index("## Entry points with the joint sines")]
+    section = doc[doc.index("## Python arguments") : doc.index("## Entry points with the joint sines")]
     quoted = re.findall(r"`(gravity_torque: [^`]+)`", section)
     default = modules.numpy.DEFAULT_PARAMS
     fn = FUNCTIONS["gravity_torque"]
-    calls = [({"q": [0.1, 0.2, 0.3]}, default._replace(length=(0.3,) * (N + 1))),
-             ({"q": ["0.1", "0.2", "0.3"]}, None),
-             ({"q": np.zeros((5, N))}, default._replace(mass=np.ones((4, N))))]
+    calls = [
+        ({"q": [0.1, 0.2, 0.3]}, default._replace(length=(0.3,) * (N + 1))),
+        ({"q": ["0.1", "0.2", "0.3"]}, None),
+        ({"q": np.zeros((5, N))}, default._replace(mass=np.ones((4, N)))),
+    ]
     assert len(quoted) == len(calls), quoted
     for text, (args, params) in zip(quoted, calls):
         for label, mod in modules.both():

@@ -6,6 +6,7 @@ reorders an argument, the doc differs and the test names the first differing lin
 
 `.venv/bin/python tests/test_casadi_api_doc.py` rewrites that block.
 """
+
 from __future__ import annotations
 
 import sys
@@ -20,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
 import codegen_helpers as h  # noqa: E402
+
 from armgen.modules import import_generated  # noqa: E402
 
 DOC = ROOT / "docs" / "casadi_api.md"
@@ -52,7 +54,7 @@ def render() -> str:
     assert saved == sorted(specs), f"saved functions {saved} differ from the spec's {sorted(specs)}"
     rows = ["| function | inputs, in call order | outputs |", "| --- | --- | --- |"]
     meanings: dict[str, dict[str, list[str]]] = {}
-    for name in (fn.name for fn in module.functions):        # the spec's order
+    for name in (fn.name for fn in module.functions):  # the spec's order
         f = casadi.Function.load(str(SAVED / f"{name}.casadi"))
         ins = [(f.name_in(i), f.size_in(i)) for i in range(f.n_in())]
         outs = [(f.name_out(i), f.size_out(i)) for i in range(f.n_out())]
@@ -63,16 +65,24 @@ def render() -> str:
         for arg in spec.inputs + spec.outputs:
             meanings.setdefault(arg.name, {}).setdefault(_meaning(arg), []).append(name)
     params = [f.symbol.name for f in module.params]
-    out = rows + ["", f"`params` ({len(params)}×1, in every function, last): {', '.join(params)}; "
-                      "the robot file's values are `PARAMS_DEFAULT` of `generated/casadi/arm3_casadi.py`. "
-                      "An output that updates an input keeps its name with `_next`.",
-                  "", "| argument | holds |", "| --- | --- |"]
+    out = rows + [
+        "",
+        f"`params` ({len(params)}×1, in every function, last): {', '.join(params)}; "
+        "the robot file's values are `PARAMS_DEFAULT` of `generated/casadi/arm3_casadi.py`. "
+        "An output that updates an input keeps its name with `_next`.",
+        "",
+        "| argument | holds |",
+        "| --- | --- |",
+    ]
     for arg, docs in meanings.items():
         if len(docs) == 1:
             out.append(f"| `{arg}` | {next(iter(docs))} |")
         else:
-            out.append(f"| `{arg}` | " + "; ".join(f"{doc} (in {', '.join(f'`{n}`' for n in fns)})"
-                                                  for doc, fns in docs.items()) + " |")
+            out.append(
+                f"| `{arg}` | "
+                + "; ".join(f"{doc} (in {', '.join(f'`{n}`' for n in fns)})" for doc, fns in docs.items())
+                + " |"
+            )
     return "\n".join(out)
 
 
@@ -109,8 +119,13 @@ def test_casadi_example_runs_and_gives_the_numpy_mass_matrix(doc, monkeypatch):
     exec(compile(_example(ROOT / doc), doc, "exec"), namespace)
     numpy_module = import_generated(h.GENERATED / "python" / "arm3.py", "_casadi_doc_arm3")
     want = numpy_module.mass_matrix(np.array([0.1, 0.2, 0.3]))
-    np.testing.assert_allclose(np.array(namespace["M_q"]), want, rtol=1e-12, atol=0,
-                               err_msg=f"{doc}: the CasADi example's M_q is not M(q) of generated/python/arm3.py")
+    np.testing.assert_allclose(
+        np.array(namespace["M_q"]),
+        want,
+        rtol=1e-12,
+        atol=0,
+        err_msg=f"{doc}: the CasADi example's M_q is not M(q) of generated/python/arm3.py",
+    )
 
 
 if __name__ == "__main__":

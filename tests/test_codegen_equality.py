@@ -4,11 +4,11 @@ expression at 200 seeded states (30-digit oracle): 1e-12 relative in double,
 parameters (so a folded constant leaking into them shows); folded builds get
 the robot file's values.
 """
+
 from __future__ import annotations
 
-import pytest
-
 import codegen_helpers as h
+import pytest
 
 ARM3_FUNCTIONS = [fn.name for fn in h.module_spec(h.ARM3).functions]
 
@@ -32,7 +32,7 @@ def test_equality_check_rejects_ten_times_the_tolerance(real, name):
     fn, inputs, params, expected = h.reference(h.ARM3, name, folded=False)
     rtol = h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE
     got = []
-    for k, r in enumerate(expected.values):
+    for r in expected.values:
         flat = r.reshape(r.shape[0], -1).copy()
         norms = h.np.max(h.np.abs(flat), axis=1)
         flat[:, -1] += 10 * rtol * h.np.where(norms > 0, norms, 1.0)

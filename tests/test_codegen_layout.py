@@ -7,12 +7,12 @@ any target breaks one of these facts.
   finite differences of mass_matrix alone;
 - Jt Jpinv = I (2 x 2) for a tiny lam at a regular configuration.
 """
+
 from __future__ import annotations
 
+import codegen_helpers as h
 import numpy as np
 import pytest
-
-import codegen_helpers as h
 
 LAYOUT_TARGETS = ("numpy", "c_double", "bindings", "casadi")
 STEP = 1e-6
@@ -33,7 +33,7 @@ def call(targets, target, name, **inputs):
 def regular_states(n, count=5, seed=3):
     rng = np.random.default_rng(seed)
     q = rng.uniform(-np.pi, np.pi, (count, n))
-    q[:, 1:] = np.sign(q[:, 1:]) * np.clip(np.abs(q[:, 1:]), 0.4, np.pi - 0.4)   # away from q_i = 0, pi
+    q[:, 1:] = np.sign(q[:, 1:]) * np.clip(np.abs(q[:, 1:]), 0.4, np.pi - 0.4)  # away from q_i = 0, pi
     return q, rng.uniform(-2, 2, (count, n))
 
 
@@ -48,7 +48,8 @@ def test_jacobian_entry_r_c_is_derivative_of_pose_r_by_q_c(arm3_targets, target)
             (plus,), (minus,) = call(arm3_targets, target, "fk", q=q + dq), call(arm3_targets, target, "fk", q=q - dq)
             column = (plus - minus) / (2 * STEP)
             assert np.allclose(jac[:, c], column, atol=1e-8), (
-                f"{target}: jacobian column {c} is {jac[:, c]}, finite differences of fk give {column} (q = {q})")
+                f"{target}: jacobian column {c} is {jac[:, c]}, finite differences of fk give {column} (q = {q})"
+            )
 
 
 @pytest.mark.parametrize("target", LAYOUT_TARGETS)
@@ -65,7 +66,8 @@ def test_joint_pd_with_single_gain_entry_acts_on_that_row_only(arm3_targets, tar
             expected = g.copy()
             expected[i] -= q[j]
             assert np.allclose(tau, expected, rtol=0, atol=1e-12), (
-                f"{target}: joint_pd with K_p[{i},{j}] = 1 gives tau - g = {tau - g}, expected -q[{j}] = {-q[j]} in row {i} only")
+                f"{target}: joint_pd with K_p[{i},{j}] = 1 gives tau - g = {tau - g}, expected -q[{j}] = {-q[j]} in row {i} only"
+            )
 
 
 @pytest.mark.parametrize("target", LAYOUT_TARGETS)
@@ -77,13 +79,17 @@ def test_coriolis_matrix_times_dq_is_the_torque_from_mass_matrix_derivatives(arm
         for k in range(n):
             e = np.zeros(n)
             e[k] = STEP
-            (plus,), (minus,) = call(arm3_targets, target, "mass_matrix", q=q + e), call(arm3_targets, target, "mass_matrix", q=q - e)
+            (plus,), (minus,) = (
+                call(arm3_targets, target, "mass_matrix", q=q + e),
+                call(arm3_targets, target, "mass_matrix", q=q - e),
+            )
             dm.append((plus - minus) / (2 * STEP))
         m_dot = sum(dm[k] * dq[k] for k in range(n))
         expected = m_dot @ dq - 0.5 * np.array([dq @ dm[k] @ dq for k in range(n)])
         got = c_matrix @ dq
         assert np.allclose(got, expected, atol=1e-7), (
-            f"{target}: C dq = {got}, M' dq - 1/2 dq^T dM/dq dq = {expected} (q = {q}, dq = {dq})")
+            f"{target}: C dq = {got}, M' dq - 1/2 dq^T dM/dq dq = {expected} (q = {q}, dq = {dq})"
+        )
         (c_torque,) = call(arm3_targets, target, "coriolis_torque", q=q, dq=dq)
         assert np.allclose(c_torque, got, rtol=1e-12, atol=1e-12), f"{target}: coriolis_torque {c_torque} != C dq {got}"
 

@@ -1,13 +1,13 @@
 """The Python targets' calling conventions: defaults, batching, warnings,
 errors; numpy and the C bindings behave the same."""
+
 from __future__ import annotations
 
 import warnings
 
+import codegen_helpers as h
 import numpy as np
 import pytest
-
-import codegen_helpers as h
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def test_mass_matrix_and_coriolis_matrix_need_only_the_state(api):
 def test_a_batch_gives_the_same_rows_as_single_calls(api):
     rng = np.random.default_rng(5)
     q, dq = rng.uniform(-3, 3, (7, 3)), rng.uniform(-2, 2, (7, 3))
-    batch = api.forward_dynamics(q, dq, np.zeros(3))             # tau broadcast over the batch
+    batch = api.forward_dynamics(q, dq, np.zeros(3))  # tau broadcast over the batch
     assert batch.shape == (7, 3)
     for i in range(7):
         single = api.forward_dynamics(q[i], dq[i], np.zeros(3))
@@ -48,18 +48,21 @@ def test_params_keyword_overrides_the_robot_file(api, targets):
     assert np.allclose(ratio, 2.0, rtol=1e-14), f"doubling every mass should double g(q); ratio {ratio}"
 
 
-@pytest.mark.parametrize("name, kwargs", [
-    ("pseudo_inverse", {"lam": 0.0}),
-    ("manipulability_gradient", {"eps": 0.0}),
-    ("singularity_avoidance", {"k_s": 1.0, "m_threshold": 0.03, "eps": 0.0}),
-])
+@pytest.mark.parametrize(
+    "name, kwargs",
+    [
+        ("pseudo_inverse", {"lam": 0.0}),
+        ("manipulability_gradient", {"eps": 0.0}),
+        ("singularity_avoidance", {"k_s": 1.0, "m_threshold": 0.03, "eps": 0.0}),
+    ],
+)
 def test_zero_regulariser_warns(api, name, kwargs):
     with pytest.warns(RuntimeWarning, match=f"{name}: .* = 0 removes the regularisation"), np.errstate(all="ignore"):
         getattr(api, name)(np.array([0.2, 0.0, 0.0]), **kwargs)
 
 
 def test_regularisers_have_stated_defaults(api):
-    q = np.array([0.2, 0.0, 0.0])                                 # stretched: singular
+    q = np.array([0.2, 0.0, 0.0])  # stretched: singular
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         pinv = api.pseudo_inverse(q)
@@ -86,9 +89,14 @@ def test_observer_returns_the_updated_state(api):
 
 
 def test_numpy_module_imports_no_sympy():
-    proc = h.run([h.ROOT / ".venv" / "bin" / "python", "-c",
-                  "import sys, runpy; runpy.run_path(sys.argv[1]); print('sympy' in sys.modules)",
-                  h.GENERATED / "python" / "arm3.py"])
+    proc = h.run(
+        [
+            h.ROOT / ".venv" / "bin" / "python",
+            "-c",
+            "import sys, runpy; runpy.run_path(sys.argv[1]); print('sympy' in sys.modules)",
+            h.GENERATED / "python" / "arm3.py",
+        ]
+    )
     assert proc.stdout.strip() == "False", "generated/python/arm3.py imports sympy"
 
 
@@ -99,10 +107,13 @@ def test_bindings_make_one_c_call_per_batch(targets, monkeypatch):
     class Counting:
         def __getattr__(self, name):
             target = getattr(lib, name)
+
             def wrapper(*args):
                 calls.append(name)
                 return target(*args)
+
             return wrapper
+
     monkeypatch.setattr(targets.bindings, "lib", Counting())
     targets.bindings.mass_matrix(np.zeros((1000, 3)))
     assert calls == ["arm3_mass_matrix_batch"], f"C calls for one batch: {calls}"

@@ -12,15 +12,16 @@
   |q| 2^-53);
 - their bodies call no sin/cos: the joint trig comes from the arguments only.
 """
+
 from __future__ import annotations
 
 import math
 import re
 
+import codegen_helpers as h
 import numpy as np
 import pytest
 
-import codegen_helpers as h
 from derive.codegen.sincos_inputs import sincos_functions
 
 ROBOT = "arm3"
@@ -41,8 +42,7 @@ def builds(tmp_path_factory):
     jobs, libs = [], {}
     for target, (real, fold) in BUILD_CASES.items():
         lib = out / f"lib{ROBOT}_{target}.so"
-        jobs.append(["gcc", *h.STRICT, "-O2", "-fPIC", "-shared", *h.build_flags(ROBOT.upper(), real, fold),
-                     "-o", lib, C_DIR / f"{ROBOT}.c", "-lm"])
+        jobs.append(h.shared_library_job([C_DIR / f"{ROBOT}.c"], lib, ROBOT, real, fold))
         libs[target] = lib
     h.compile_all(jobs)
     return Builds({t: h.load_build(module, C_DIR, libs[t], *BUILD_CASES[t]) for t in BUILD_CASES})
@@ -69,14 +69,20 @@ def with_joint_trig(inputs: dict, real: str) -> dict:
 
 
 def test_every_function_the_sim_loop_calls_has_a_sincos_variant():
-    expected = {"fk_jacobian", "forward_dynamics", "gravity_compensation", "joint_pd", "joint_pd_uncompensated",
-                "cartesian_impedance", "complete_control", "complete_control_static", "complete_control_report",
-                "observer_init", "observer_step"}
-    missing = expected - set(NAMES)
-    assert not missing, f"no _sc variant for {sorted(missing)}"
+    """The loop (sim/csrc/sim_loop.c) calls the _sc entries it names (plant, observer) and every controller
+    of the manifest's table (through its X-macro): each has a _sc variant in the generated C and in the
+    manifest; fails naming a function the loop would call without one."""
     loop = (h.ROOT / "sim" / "csrc" / "sim_loop.c").read_text(encoding="utf-8")
-    for name in expected:
-        assert f"X({name}_sc)" in loop, f"sim_loop.c does not call {name}_sc"
+    named = set(re.findall(r"\bX\((\w+)_sc\)", loop)) | set(re.findall(r"->(\w+)_sc\(", loop))
+    assert {"fk_jacobian", "forward_dynamics", "observer_init", "observer_step"} <= named, (
+        f"sim_loop.c: the plant's and observer's _sc calls not found (found {sorted(named)})"
+    )
+    assert "API(CONTROLLERS)" in loop, "sim_loop.c no longer takes its controllers from the manifest's table"
+    api = h.api_manifest(h.GENERATED, ROBOT)
+    expected = named | {c["function"] for c in api["controllers"][1:]}
+    in_manifest = {f["name"] for f in api["functions"] if f["sincos"]}
+    missing = expected - (set(NAMES) & in_manifest)
+    assert not missing, f"no _sc variant for {sorted(missing)}"
 
 
 @pytest.mark.parametrize("target", BUILD_CASES)
@@ -86,8 +92,7 @@ def test_sincos_variant_equals_sympy_expression_at_200_states(builds, target, na
     fn, inputs, params, expected = h.reference(h.ARM3, name, fold)
     variant = VARIANT[name]
     got = builds[target].call(variant, with_joint_trig(inputs, real), params)
-    h.assert_matches(target, variant, got, expected, inputs,
-                     h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE, real)
+    h.assert_matches(target, variant, got, expected, inputs, h.RTOL_FLOAT if real == "float" else h.RTOL_DOUBLE, real)
 
 
 def hostile_inputs(fn, seed: int) -> tuple[dict, np.ndarray]:
@@ -126,28 +131,33 @@ def test_sincos_variant_equals_q_variant_including_huge_angles_and_nan(builds, n
         nan_e, nan_g = np.isnan(e), np.isnan(g)
         if np.any(nan_e != nan_g):
             i, j = np.argwhere(nan_e != nan_g)[0]
-            raise AssertionError(f"{variant.name} output {arg.name}[{j}] ({arg.labels[j]}) at state {i}: "
-                                 f"q-variant gives {e[i, j]!r}, _sc gives {g[i, j]!r} "
-                                 f"(q = {inputs['q'][i].tolist()})")
+            raise AssertionError(
+                f"{variant.name} output {arg.name}[{j}] ({arg.labels[j]}) at state {i}: "
+                f"q-variant gives {e[i, j]!r}, _sc gives {g[i, j]!r} "
+                f"(q = {inputs['q'][i].tolist()})"
+            )
         unexpected = np.flatnonzero(np.any(~np.isfinite(g), axis=1) & ~nonfinite_in)
         assert unexpected.size == 0, (
             f"{variant.name} output {arg.name}: finite inputs gave a non-finite output at state {unexpected[0]} "
-            f"(q = {inputs['q'][unexpected[0]].tolist()})")
+            f"(q = {inputs['q'][unexpected[0]].tolist()})"
+        )
         finite = ~nonfinite_in
         norms = np.max(np.abs(e[finite]), axis=1)
         diff = np.max(np.abs(g[finite] - e[finite]), axis=1)
         # The q-variant rounds angle sums (q1 + q2 + q3) before its libm call; the
         # _sc body never forms them. Allow that rounding, amplified at most 1e4-fold.
-        allowed = (RTOL_Q_VARIANT + 1e4 * 2.0 ** -53 * angle_sum[finite]) * np.maximum(norms, 1.0)
+        allowed = (RTOL_Q_VARIANT + 1e4 * 2.0**-53 * angle_sum[finite]) * np.maximum(norms, 1.0)
         bad = np.flatnonzero(diff > allowed)
         if bad.size:
             k = int(bad[np.argmax(diff[bad] / allowed[bad])])
             i = int(np.flatnonzero(finite)[k])
             j = int(np.argmax(np.abs(g[i] - e[i])))
-            raise AssertionError(f"{variant.name} output {arg.name}[{j}] ({arg.labels[j]}) differs from {fn.name} "
-                                 f"in {bad.size} of {int(finite.sum())} finite states; worst state {i}: "
-                                 f"q-variant {e[i, j]!r}, _sc {g[i, j]!r} (allowed {allowed[k]:.3g}; "
-                                 f"q = {inputs['q'][i].tolist()})")
+            raise AssertionError(
+                f"{variant.name} output {arg.name}[{j}] ({arg.labels[j]}) differs from {fn.name} "
+                f"in {bad.size} of {int(finite.sum())} finite states; worst state {i}: "
+                f"q-variant {e[i, j]!r}, _sc {g[i, j]!r} (allowed {allowed[k]:.3g}; "
+                f"q = {inputs['q'][i].tolist()})"
+            )
 
 
 def test_sincos_variant_bodies_call_no_trig():
@@ -160,4 +170,5 @@ def test_sincos_variant_bodies_call_no_trig():
         header = (C_DIR / f"{ROBOT}.h").read_text(encoding="utf-8")
         comment = re.search(rf"\* {ROBOT}_{name}_sc: ((?!\*/).)*", header, flags=re.S)
         assert comment and "trig: no libm call" in comment.group(0), (
-            f"{ROBOT}.h: the comment of {ROBOT}_{name}_sc does not say it makes no libm call")
+            f"{ROBOT}.h: the comment of {ROBOT}_{name}_sc does not say it makes no libm call"
+        )

@@ -2,29 +2,31 @@
 identity, the op count of M + C dq + g meets the issue's target, the trig
 plan reuses the sums a function needs, common factors stay exact, and CSE
 temporaries are numbered in evaluation order."""
+
 from __future__ import annotations
 
 import re
 import sys
 
+import codegen_helpers as h
 import numpy as np
 import pytest
 import sympy as sp
 
-import codegen_helpers as h
 from derive.codegen.cse import CommonFactors, lower
-from derive.codegen.trig import joint_trig, plan_splits, requested_sums
 from derive.codegen.structure import SOLVE, restructure
+from derive.codegen.trig import joint_trig, plan_splits, requested_sums
 
-OP_TARGET = 60          # issue 3: M + C dq + g of the report's arm after CSE
+OP_TARGET = 60  # issue 3: M + C dq + g of the report's arm after CSE
 
 
 def _equal_at_points(a, b, seed: int, points: int = 5) -> bool:
     rng = np.random.default_rng(seed)
     symbols = sorted(sp.sympify(a).free_symbols | sp.sympify(b).free_symbols, key=lambda x: x.name)
     for _ in range(points):
-        point = {x: sp.Float(rng.uniform(0.2, 2.0) if x.name[0] in "lmrIg" else rng.uniform(-3, 3), 40)
-                 for x in symbols}
+        point = {
+            x: sp.Float(rng.uniform(0.2, 2.0) if x.name[0] in "lmrIg" else rng.uniform(-3, 3), 40) for x in symbols
+        }
         va, vb = sp.N(sp.sympify(a).xreplace(point), 40), sp.N(sp.sympify(b).xreplace(point), 40)
         if abs(va - vb) > sp.Float("1e-30") * max(1, abs(va)):
             return False
@@ -44,10 +46,11 @@ def test_chain_rewrite_of_every_flagged_output_equals_the_derivation(robot_file)
         for arg in fn.outputs:
             if arg.structure is None:
                 continue
-            rewritten = restructure(arg.structure, tuple(sp.sympify(v) for v in arg.values), module.dq, params,
-                                    arg.system)
+            rewritten = restructure(
+                arg.structure, tuple(sp.sympify(v) for v in arg.values), module.dq, params, arg.system
+            )
             for i, (old, new) in enumerate(zip(arg.values, rewritten)):
-                if arg.structure == SOLVE:      # rational in the entries: compare at seeded points, 40 digits
+                if arg.structure == SOLVE:  # rational in the entries: compare at seeded points, 40 digits
                     assert _equal_at_points(old, new, seed=i), f"{fn.name}.{arg.name}[{i}]: solve rewrite differs"
                 else:
                     assert _exactly_equal(old, new), f"{fn.name}.{arg.name}[{i}]: rewrite {new} != derivation {old}"
@@ -63,12 +66,15 @@ def test_mass_coriolis_gravity_as_emitted_takes_at_most_60_ops_counted_as_printe
     kept = lower(fn, module, fold=True)
     assert kept.trig == "joint" and kept.calls == 3, f"emitted with {kept.trig} trig, {kept.calls} sin/cos arguments"
     assert kept.printed_ops <= OP_TARGET, (
-        f"M + C dq + g takes {kept.printed_ops} ops as printed (SymPy count_ops {kept.ops}), target {OP_TARGET}")
+        f"M + C dq + g takes {kept.printed_ops} ops as printed (SymPy count_ops {kept.ops}), target {OP_TARGET}"
+    )
     sys.path.insert(0, str(h.ROOT / "benchmarks" / "codegen"))
     from op_counts import compiled_ops
+
     arith, calls = compiled_ops(h.GENERATED / "c" / "arm3.c", "arm3_mass_coriolis_gravity")
     assert calls == 3 and arith + calls <= OP_TARGET, (
-        f"gcc -O2 emits {arith} arithmetic operations and {calls} math calls for M + C dq + g (target {OP_TARGET})")
+        f"gcc -O2 emits {arith} arithmetic operations and {calls} math calls for M + C dq + g (target {OP_TARGET})"
+    )
 
 
 def test_trig_plan_builds_cos_q123_from_q1_and_q2_plus_q3_when_m_needs_those():
@@ -95,7 +101,7 @@ def test_common_factor_pass_keeps_the_value_and_saves_one_multiply_per_merged_te
     expr = a / 6 + b / 6 - c / 6 + 3 * d
     out = factor(expr)
     assert len(factor.temps) == 1, f"temporaries {factor.temps}"
-    (t, definition), = factor.temps
+    ((t, definition),) = factor.temps
     assert sp.expand(out.xreplace({t: definition}) - expr) == 0, f"{out} with {t} = {definition} != {expr}"
     assert sp.count_ops(out) + sp.count_ops(definition) == sp.count_ops(expr) - 2, (out, definition)
 
@@ -109,7 +115,8 @@ def test_emitted_trig_form_has_the_lower_weighted_cost(fold):
         other = lower(fn, module, fold=fold, trig="joint" if chosen.trig == "direct" else "direct")
         assert chosen.cost <= other.cost, (
             f"{fn.name}: kept {chosen.trig} ({chosen.ops} ops, {chosen.calls} calls) over {other.trig} "
-            f"({other.ops} ops, {other.calls} calls)")
+            f"({other.ops} ops, {other.calls} calls)"
+        )
 
 
 def test_joint_trig_needs_one_sincos_per_joint_at_most():

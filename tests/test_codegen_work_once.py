@@ -5,21 +5,24 @@ lowered) a second time, which cost about 1.1 s of a 6.5 s generation.
 The expected counts come from the spec: two bodies (parameters from p, folded) per function and
 per _sc variant, and one sin/cos lowering per variant and body.
 """
+
 from __future__ import annotations
 
 import codegen_helpers as h
+
 from derive import load_robot
 from derive.codegen import generate as generate_module
 from derive.codegen.sincos_inputs import sincos_functions
 from derive.codegen.targets import c as c_target
 
-KEEP = ("fk", "mass_matrix")            # both have an _sc variant; small enough to lower in a second
+KEEP = ("fk", "mass_matrix")  # both have an _sc variant; small enough to lower in a second
 
 
 def _counting(calls, name, fn):
     def wrapped(*args, **kwargs):
         calls[name] += 1
         return fn(*args, **kwargs)
+
     return wrapped
 
 
@@ -36,6 +39,7 @@ def test_each_c_body_and_sincos_lowering_is_computed_once_per_generation(tmp_pat
         object.__setattr__(module, "functions", tuple(f for f in module.functions if f.name in KEEP))
         seen["module"] = module
         return lower_all(module)
+
     monkeypatch.setattr(generate_module, "lower_all", lower_some)
 
     generate_module.generate(load_robot(h.ARM3), tmp_path / "out")

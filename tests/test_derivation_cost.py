@@ -5,6 +5,7 @@ it prints one warning line and runs; over ten minutes it refuses in one line
 (exit 2, nothing derived or written) unless --allow-slow. The estimate's
 constants reproduce the measured table of docs/derivation_cost.md.
 """
+
 from __future__ import annotations
 
 import re
@@ -31,8 +32,10 @@ def planar_robot(folder: Path, links: int) -> Path:
 @pytest.fixture
 def no_work(monkeypatch):
     """derive_model and generate replaced: a test fails at once, instead of running for hours, if they start."""
+
     def started(*args, **kwargs):
         raise AssertionError("the derivation started")
+
     monkeypatch.setattr(derive_cli, "derive_model", started)
     monkeypatch.setattr("derive.codegen.generate.generate", started)
 
@@ -63,7 +66,8 @@ def test_estimate_reproduces_the_measured_table_of_the_docs():
         for generate, measured, tolerance in ((False, float(derive_s), 0.03), (True, float(generate_s), 0.15)):
             estimate = estimate_seconds(int(n), generate)
             assert abs(estimate / measured - 1) < tolerance, (
-                f"{n} links, generate={generate}: estimate {estimate:.2f} s vs measured {measured} s")
+                f"{n} links, generate={generate}: estimate {estimate:.2f} s vs measured {measured} s"
+            )
 
 
 def test_twelve_links_are_refused_in_one_line_before_any_work(tmp_path):
@@ -71,8 +75,13 @@ def test_twelve_links_are_refused_in_one_line_before_any_work(tmp_path):
     the output folder never created. Without the guard it would derive for days (killed at 20 s)."""
     robot, out = planar_robot(tmp_path, 12), tmp_path / "out"
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "derive", "--robot", str(robot), "--out", str(out)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=20)
+    proc = subprocess.run(
+        [sys.executable, "-m", "derive", "--robot", str(robot), "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=20,
+    )
     elapsed = time.perf_counter() - t0
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert elapsed < 2.0, f"refusal took {elapsed:.2f} s"

@@ -1,15 +1,15 @@
 """Physics identities of the derived model, for the report's arm (arm3) and
 the 4-link unequal arm (arm4): symbolic where decidable, otherwise at
 N_STATES seeded random states against finite differences."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy as sp
+from derive_helpers import ARM3, ARM4, N_STATES, arm, assert_close, assert_trig_identity, at, model, random_states
 
 from derive.kinematics import time_derivative
-from derive_helpers import (ARM3, ARM4, N_STATES, arm, assert_close, assert_trig_identity, at, model,
-                            random_states)
 
 ARMS = pytest.mark.parametrize("path", [ARM3, ARM4], ids=["arm3", "arm4"])
 
@@ -25,6 +25,7 @@ def _fd_jacobian(f, q, h=1e-6):
 
 
 # ---------------------------------------------------------------- mass matrix
+
 
 @pytest.mark.parametrize("n", [3, 4])
 def test_mass_matrix_is_symmetric(n):
@@ -46,8 +47,9 @@ def test_mass_matrix_is_positive_definite(path):
 def test_kinetic_energy_is_half_dq_m_dq():
     m = model(3)
     q, dq = m.state.q, m.state.dq
-    assert_trig_identity("T - 1/2 dq^T M dq", m["kinetic_energy"],
-                         (sp.Rational(1, 2) * dq.T * m["mass_matrix"] * dq)[0], q)
+    assert_trig_identity(
+        "T - 1/2 dq^T M dq", m["kinetic_energy"], (sp.Rational(1, 2) * dq.T * m["mass_matrix"] * dq)[0], q
+    )
 
 
 @pytest.mark.parametrize("n", [3, 4])
@@ -60,6 +62,7 @@ def test_mdot_minus_2c_is_skew(n):
 
 # ---------------------------------------------------------------- kinematics
 
+
 @ARMS
 def test_jacobian_equals_finite_difference_of_fk(path):
     a = arm(path)
@@ -71,7 +74,11 @@ def test_jacobian_equals_finite_difference_of_fk(path):
 @ARMS
 def test_jacobian_dot_equals_finite_difference_of_jacobian_along_dq(path):
     a = arm(path)
-    jac, jdot, jdot_dq = a.fn("jacobian", "q"), a.fn("jacobian_dot", "q", "dq"), a.fn("jacobian_dot_times_dq", "q", "dq")
+    jac, jdot, jdot_dq = (
+        a.fn("jacobian", "q"),
+        a.fn("jacobian_dot", "q", "dq"),
+        a.fn("jacobian_dot_times_dq", "q", "dq"),
+    )
     h = 1e-6
     for q, dq in random_states(a.n, seed=13):
         expected = (jac(q + h * dq) - jac(q - h * dq)) / (2 * h)
@@ -87,6 +94,7 @@ def test_pose_jacobian_determinant_is_l1_l2_sin_q2():
 
 
 # ---------------------------------------------------------------- manipulability
+
 
 def test_manipulability_squared_equals_det_j_jt():
     m = model(3)
@@ -109,20 +117,22 @@ def test_manipulability_gradient_equals_finite_difference(path, eps):
     """grad sqrt(m^2 + eps^2) by central differences; eps = 0 is the exact gradient of m."""
     a = arm(path)
     manip, grad = a.fn("manipulability", "q"), a.fn("manipulability_gradient", "q", "eps")
-    smooth = lambda q: np.sqrt(manip(q) ** 2 + eps ** 2)  # noqa: E731
+    smooth = lambda q: np.sqrt(manip(q) ** 2 + eps**2)  # noqa: E731
     for q, _ in random_states(a.n, seed=15):
         if manip(q) < 1e-3:
-            continue                                        # |m| has a kink at m = 0
-        assert_close("grad m", grad(q, eps), _fd_jacobian(lambda x: np.atleast_1d(smooth(x)), q)[0],
-                     atol=1e-8, where=at(q))
+            continue  # |m| has a kink at m = 0
+        assert_close(
+            "grad m", grad(q, eps), _fd_jacobian(lambda x: np.atleast_1d(smooth(x)), q)[0], atol=1e-8, where=at(q)
+        )
 
 
 def test_report_manipulability_gradient_equals_finite_difference():
     a = arm()
     manip, grad = a.fn("manipulability_report", "q"), a.fn("manipulability_report_gradient", "q", "eps")
     for q, _ in random_states(3, seed=16):
-        assert_close("grad m_kin", grad(q, 0.0), _fd_jacobian(lambda x: np.atleast_1d(manip(x)), q)[0],
-                     atol=1e-8, where=at(q))
+        assert_close(
+            "grad m_kin", grad(q, 0.0), _fd_jacobian(lambda x: np.atleast_1d(manip(x)), q)[0], atol=1e-8, where=at(q)
+        )
 
 
 def test_avoidance_torque_is_minus_finite_difference_gradient_of_its_potential():
@@ -138,7 +148,7 @@ def test_avoidance_torque_is_minus_finite_difference_gradient_of_its_potential()
         u = lambda x: np.atleast_1d(pot(x, k_s, m_th, eps))  # noqa: E731
         h = 1e-7
         near = [u(q + h * e)[0] for e in np.vstack([np.eye(3), -np.eye(3)])]
-        if u(q)[0] == 0 or min(near) == 0:                  # outside, or within h of the threshold
+        if u(q)[0] == 0 or min(near) == 0:  # outside, or within h of the threshold
             continue
         fd = -_fd_jacobian(u, q, h=h)[0]
         checked += 1
@@ -147,6 +157,7 @@ def test_avoidance_torque_is_minus_finite_difference_gradient_of_its_potential()
 
 
 # ---------------------------------------------------------------- nullspace
+
 
 @ARMS
 def test_nullspace_projectors_are_idempotent(path):
@@ -173,8 +184,9 @@ def test_damped_expressions_are_finite_at_the_stretched_singularity():
             "manipulability_gradient": a.fn("manipulability_gradient", "q", "eps")(q, 1e-3),
             "manipulability_report_gradient": a.fn("manipulability_report_gradient", "q", "eps")(q, 1e-3),
             "singularity_avoidance": a.fn("singularity_avoidance", "q", "k_s", "m_threshold", "eps")(q, 1.0, 0.1, 1e-6),
-            "singularity_avoidance_report":
-                a.fn("singularity_avoidance_report", "q", "k_s", "m_threshold", "eps")(q, 1.0, 0.1, 1e-6),
+            "singularity_avoidance_report": a.fn("singularity_avoidance_report", "q", "k_s", "m_threshold", "eps")(
+                q, 1.0, 0.1, 1e-6
+            ),
         }
         for name, value in values.items():
             assert np.all(np.isfinite(value)), f"{name}{at(q)} is not finite: {value}"
@@ -190,6 +202,7 @@ def test_damped_pseudo_inverse_tends_to_exact_as_lam_vanishes():
 
 
 # ---------------------------------------------------------------- dynamics
+
 
 @ARMS
 def test_forward_dynamics_solves_the_equation_of_motion(path):
@@ -245,8 +258,9 @@ def test_potential_energy_is_the_weight_times_the_com_heights(path):
     lifted = down.copy()
     lifted[-1] = np.pi
     lift = 2 * float(r.links[-1].com)
-    assert_close("V(last link turned up) - V(hanging)", pot(lifted) - pot(down), masses[-1] * g0 * lift,
-                 atol=1e-12, rtol=1e-12)
+    assert_close(
+        "V(last link turned up) - V(hanging)", pot(lifted) - pot(down), masses[-1] * g0 * lift, atol=1e-12, rtol=1e-12
+    )
     for q, _ in random_states(n, seed=24):
         assert pot(q) > pot(down), f"V{at(q)} = {pot(q):.6f} is not above V(hanging) = {pot(down):.6f}"
         assert_close("V", pot(q), g0 * masses @ _com_heights(r, q), atol=1e-12, rtol=1e-13, where=at(q))
@@ -262,13 +276,17 @@ def test_gravity_torque_is_the_weight_seen_through_the_com_jacobians(path):
     def com(q, i):
         theta = np.cumsum(q)
         joints = np.concatenate([[0.0], np.cumsum([float(link.length) * np.cos(t) for link, t in zip(r.links, theta)])])
-        joints_y = np.concatenate([[0.0], np.cumsum([float(link.length) * np.sin(t) for link, t in zip(r.links, theta)])])
+        joints_y = np.concatenate(
+            [[0.0], np.cumsum([float(link.length) * np.sin(t) for link, t in zip(r.links, theta)])]
+        )
         c = float(r.links[i].com)
         return np.array([joints[i] + c * np.cos(theta[i]), joints_y[i] + c * np.sin(theta[i])])
 
     for q, _ in random_states(a.n, seed=22):
-        expected = sum(_fd_jacobian(lambda x: com(x, i), q).T @ np.array([0.0, float(r.links[i].mass * r.gravity)])
-                       for i in range(a.n))
+        expected = sum(
+            _fd_jacobian(lambda x: com(x, i), q).T @ np.array([0.0, float(r.links[i].mass * r.gravity)])
+            for i in range(a.n)
+        )
         assert_close("g", grav(q), expected, atol=1e-7, where=at(q))
 
 

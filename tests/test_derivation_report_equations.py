@@ -8,17 +8,27 @@ construction (numpy linear algebra, finite differences). Where the report is
 wrong, the corrected form is checked here and the report's form in
 test_errata.py.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy as sp
+from derive_helpers import (
+    N_STATES,
+    arm,
+    assert_close,
+    assert_trig_identity,
+    at,
+    model,
+    random_spd,
+    random_states,
+    simulate_observer,
+)
 
 from derive import control, observer
 from derive.gain_design import damping_sqrt_design
 from derive.kinematics import time_derivative
-from derive_helpers import (N_STATES, arm, assert_close, assert_trig_identity, at, model, random_spd,
-                            random_states, simulate_observer)
 
 
 def _m3():
@@ -31,6 +41,7 @@ def _gains(seed: int, n: int = 3):
 
 
 # ---------------------------------------------------------------- 2.2 joint control
+
 
 def test_joint_pd_is_the_law_of_problem_2_2_1():
     m = _m3()
@@ -60,14 +71,27 @@ def test_square_root_damping_is_the_design_of_problem_2_2_3():
     for q, _ in random_states(3, count=N_STATES, seed=2231):
         m0, k_p, zeta = mass(q), random_spd(rng, 3), rng.uniform(0.1, 2.0)
         half = np.linalg.solve(m0, damping_sqrt_design(m0, k_p, zeta)) / (2 * zeta)
-        assert_close("(M0^-1 K_d / 2 zeta)^2 vs M0^-1 K_p", half @ half, np.linalg.solve(m0, k_p),
-                     atol=1e-10, rtol=1e-10, where=at(q))
+        assert_close(
+            "(M0^-1 K_d / 2 zeta)^2 vs M0^-1 K_p",
+            half @ half,
+            np.linalg.solve(m0, k_p),
+            atol=1e-10,
+            rtol=1e-10,
+            where=at(q),
+        )
         omega = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(m0, k_p)).real))
-        assert_close("eigenvalues of M0^-1 K_d / 2 zeta", np.sort(np.linalg.eigvals(half).real), omega,
-                     atol=1e-9, rtol=1e-9, where=at(q))
+        assert_close(
+            "eigenvalues of M0^-1 K_d / 2 zeta",
+            np.sort(np.linalg.eigvals(half).real),
+            omega,
+            atol=1e-9,
+            rtol=1e-9,
+            where=at(q),
+        )
 
 
 # ---------------------------------------------------- 2.3 Cartesian impedance
+
 
 def test_tcp_force_maps_to_joint_torque_by_jacobian_transpose_problem_2_3_1():
     """tau = J^T F from virtual work: d(F . x(q))/dq, differentiated here, not taken from J."""
@@ -95,8 +119,9 @@ def test_cartesian_impedance_is_problem_2_3_4_plus_gravity_compensation():
     x_dot = time_derivative(x, q, dq)
     f_spring, f_damper = -k.k_t * (x - k.x_d), -k.d_t * x_dot
     report = m["jacobian_translational"].T * (f_spring + f_damper)
-    assert_trig_identity("cartesian_impedance - (J^T (F_K + F_D) + g)", m["cartesian_impedance"],
-                         report + m["gravity_torque"], q)
+    assert_trig_identity(
+        "cartesian_impedance - (J^T (F_K + F_D) + g)", m["cartesian_impedance"], report + m["gravity_torque"], q
+    )
     assert control.cartesian_force(x, x_dot, k.x_d, k.k_t, k.d_t) == f_spring + f_damper
 
 
@@ -113,6 +138,7 @@ def test_impedance_spring_torque_is_minus_gradient_of_spring_energy():
 
 
 # ---------------------------------------------------------- 2.4 collision detection
+
 
 def test_mdot_equals_c_plus_c_transpose_used_in_problem_2_4_3():
     m = _m3()
@@ -155,14 +181,16 @@ def test_discrete_observer_converges_to_first_order_response_of_problem_2_4_5():
         expected = (1 - np.exp(-k_i * t))[:, None] * tau_ext
         errors[dt] = np.max(np.abs(tau_hat - expected))
         worst = np.unravel_index(np.argmax(np.abs(tau_hat - expected)), tau_hat.shape)
-        assert errors[dt] < 0.05 * np.max(np.abs(tau_ext)), \
-            f"dt = {dt}: tau_hat[{worst[1]}] at t = {t[worst[0]]:.4f} s is {tau_hat[worst]:.5f}, " \
+        assert errors[dt] < 0.05 * np.max(np.abs(tau_ext)), (
+            f"dt = {dt}: tau_hat[{worst[1]}] at t = {t[worst[0]]:.4f} s is {tau_hat[worst]:.5f}, "
             f"first-order response {expected[worst]:.5f}"
+        )
     ratio = errors[1e-3] / errors[2.5e-4]
     assert 3.0 < ratio < 5.5, f"error ratio for dt / 4 is {ratio:.2f} ({errors}), expected ~4 (first order)"
 
 
 # -------------------------------------------------------- 2.5 nullspace optimisation
+
 
 def test_dynamic_projector_satisfies_problem_2_5_1():
     """J M^-1 N = 0, and adding N tau0 to any torque leaves the TCP acceleration unchanged."""
@@ -204,7 +232,7 @@ def test_damped_pseudo_inverse_is_damped_least_squares():
 
 
 def _report_m_kin(q, l1, l2):
-    return np.sqrt(l1 ** 2 * l2 ** 2 * np.sin(q[1]) ** 2)
+    return np.sqrt(l1**2 * l2**2 * np.sin(q[1]) ** 2)
 
 
 def _lengths():
@@ -219,10 +247,10 @@ def test_avoidance_potential_is_problem_2_5_5():
     rng = np.random.default_rng(255)
     active = 0
     for q, _ in random_states(3, seed=2551):
-        q[1] = rng.uniform(-0.6, 0.6)          # half of the states inside the threshold
+        q[1] = rng.uniform(-0.6, 0.6)  # half of the states inside the threshold
         k_s, m_th = rng.uniform(0.1, 5.0), 0.25 * l1 * l2
         m_kin = _report_m_kin(q, l1, l2)
-        expected = 0.5 * k_s / m_kin ** 2 if m_kin < m_th else 0.0
+        expected = 0.5 * k_s / m_kin**2 if m_kin < m_th else 0.0
         active += m_kin < m_th
         assert_close("U", pot(q, k_s, m_th, 0.0), expected, atol=1e-12, rtol=1e-12, where=at(q))
     assert 20 < active < N_STATES - 20, f"{active} of {N_STATES} states active: not a fair mix"
@@ -242,12 +270,14 @@ def test_avoidance_torque_is_problem_2_5_6():
     g, q, p = m.gains, m.state.q, m.params
     tau = m["singularity_avoidance_report"].subs(g.eps, 0)
     l1, l2 = p.length[0], p.length[1]
-    report = sp.Matrix([0, g.k_s * sp.cos(q[1]) / (l1 ** 2 * l2 ** 2 * sp.sin(q[1]) ** 3), 0])
+    report = sp.Matrix([0, g.k_s * sp.cos(q[1]) / (l1**2 * l2**2 * sp.sin(q[1]) ** 3), 0])
     assert_trig_identity("active -dU/dq - report", tau.applyfunc(_active_branch), report, q)
     cond = sp.piecewise_fold(tau[1]).args[0].cond
-    assert isinstance(cond, sp.core.relational.StrictLessThan | sp.core.relational.StrictGreaterThan) \
-        and sp.expand(cond.lts - l1 ** 2 * l2 ** 2 * sp.sin(q[1]) ** 2) == 0 and cond.gts == g.m_threshold ** 2, \
-        f"active region is {cond}, expected m_kin^2 < m_threshold^2"
+    assert (
+        isinstance(cond, sp.core.relational.StrictLessThan | sp.core.relational.StrictGreaterThan)
+        and sp.expand(cond.lts - l1**2 * l2**2 * sp.sin(q[1]) ** 2) == 0
+        and cond.gts == g.m_threshold**2
+    ), f"active region is {cond}, expected m_kin^2 < m_threshold^2"
 
 
 def test_avoidance_torque_matches_report_formula_numerically_where_sin_q2_positive():
@@ -258,7 +288,7 @@ def test_avoidance_torque_matches_report_formula_numerically_where_sin_q2_positi
     for q, _ in random_states(3, seed=2561):
         q[1] = rng.uniform(0.02, 0.25)
         k_s = rng.uniform(0.1, 5.0)
-        expected = [0.0, k_s * np.cos(q[1]) / (l1 ** 2 * l2 ** 2 * np.sin(q[1]) ** 3), 0.0]
+        expected = [0.0, k_s * np.cos(q[1]) / (l1**2 * l2**2 * np.sin(q[1]) ** 3), 0.0]
         assert_close("tau_sing", tau(q, k_s, 0.25 * l1 * l2, 0.0), expected, atol=1e-9, rtol=1e-12, where=at(q))
 
 
@@ -285,7 +315,7 @@ def test_complete_control_is_problem_2_5_7_with_gravity_and_corrected_sign(proje
     rng = np.random.default_rng(257 + (projector == "dynamic"))
     active = 0
     for q, dq in random_states(3, seed=2571):
-        q[1:] = rng.uniform(-0.6, 0.6, 2)     # near the stretched singularity, about half active
+        q[1:] = rng.uniform(-0.6, 0.6, 2)  # near the stretched singularity, about half active
         x_d, k_t, d_t = rng.uniform(-0.5, 0.5, 2), random_spd(rng, 2, 5, 80), random_spd(rng, 2, 1, 30)
         d_null, k_s, m_th = random_spd(rng, 3, 0.5, 10), rng.uniform(0.1, 2.0), 0.1
 
@@ -314,8 +344,13 @@ def test_complete_control_with_report_manipulability_is_problem_2_5_7_corrected(
     and the static projector, against the report's formulas typed in numpy."""
     m, a = _m3(), arm()
     k = m.gains
-    expr = control.complete_control(m["cartesian_impedance"], m["nullspace_projector_static"], k.d_null,
-                                    m.state.dq, m["singularity_avoidance_report"])
+    expr = control.complete_control(
+        m["cartesian_impedance"],
+        m["nullspace_projector_static"],
+        k.d_null,
+        m.state.dq,
+        m["singularity_avoidance_report"],
+    )
     law = a.expr_fn(expr, "q", "dq", "x_d", "K", "D", "D_null", "k_s", "m_threshold", "eps", "lam")
     jac, fk, grav = a.fn("jacobian_translational", "q"), a.fn("fk", "q"), a.fn("gravity_torque", "q")
     l1, l2, _ = _lengths()
@@ -326,9 +361,12 @@ def test_complete_control_with_report_manipulability_is_problem_2_5_7_corrected(
         d_null, k_s, m_th = random_spd(rng, 3, 0.5, 10), rng.uniform(0.1, 2.0), 0.25 * l1 * l2
         jt = jac(q)
         proj = np.eye(3) - jt.T @ np.linalg.pinv(jt).T
-        tau2 = k_s * np.cos(q[1]) / (l1 ** 2 * l2 ** 2 * np.sin(q[1]) ** 3) \
-            if _report_m_kin(q, l1, l2) < m_th else 0.0
-        expected = jt.T @ (-k_t @ (fk(q)[:2] - x_d) - d_t @ (jt @ dq)) + grav(q) \
-            - proj @ d_null @ dq + proj @ np.array([0.0, tau2, 0.0])
+        tau2 = k_s * np.cos(q[1]) / (l1**2 * l2**2 * np.sin(q[1]) ** 3) if _report_m_kin(q, l1, l2) < m_th else 0.0
+        expected = (
+            jt.T @ (-k_t @ (fk(q)[:2] - x_d) - d_t @ (jt @ dq))
+            + grav(q)
+            - proj @ d_null @ dq
+            + proj @ np.array([0.0, tau2, 0.0])
+        )
         got = law(q, dq, x_d, k_t, d_t, d_null, k_s, m_th, 0.0, 0.0)
         assert_close("complete law (report m_kin)", got, expected, atol=1e-8, rtol=1e-9, where=at(q, dq))

@@ -4,6 +4,7 @@ Erratum 1 (Task 7 typo) lives in test_report_numbers.py with the other
 printed numbers; each erratum k has at least one test named test_erratum_k_*
 (checked at the end of this file).
 """
+
 from __future__ import annotations
 
 import re
@@ -12,12 +13,27 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 import sympy as sp
+from derive_helpers import (
+    N_STATES,
+    PRINTED_DET_UNREACHABLE,
+    PRINTED_J_UNREACHABLE,
+    ROOT,
+    TASK8_Q0_DEG,
+    arm,
+    assert_close,
+    assert_trig_identity,
+    at,
+    joint_angles_from_pose_jacobian,
+    model,
+    random_spd,
+    random_states,
+    settle_impedance,
+    simulate_observer,
+    trig_normal_form,
+)
 
 from derive import observer
 from derive.gain_design import damping_sqrt_design, damping_symmetric_design
-from derive_helpers import (N_STATES, PRINTED_DET_UNREACHABLE, PRINTED_J_UNREACHABLE, ROOT, TASK8_Q0_DEG, arm,
-                            assert_close, assert_trig_identity, at, joint_angles_from_pose_jacobian, model,
-                            random_spd, random_states, settle_impedance, simulate_observer, trig_normal_form)
 
 
 def _lengths():
@@ -26,10 +42,11 @@ def _lengths():
 
 def _report_tau2(q2, k_s, l1, l2, regularisation=0.0):
     """tau2 of Problem 2.5.6 / Task 17 as printed (Task 17 adds 1e-6 to the denominator)."""
-    return k_s * np.cos(q2) / (l1 ** 2 * l2 ** 2 * np.sin(q2) ** 3 + regularisation)
+    return k_s * np.cos(q2) / (l1**2 * l2**2 * np.sin(q2) ** 3 + regularisation)
 
 
 # ------------------------------------------------------------------ 2: Task 8 det
+
 
 def test_erratum_2_printed_unreachable_matrix_has_det_l1_l2_sin_q2_not_minus_0_0153():
     """det(printed J) = -0.0786 = l1 l2 sin(-45 deg); the report states -0.0153. The
@@ -74,6 +91,7 @@ def test_erratum_2_unreachable_target_rests_in_the_singular_stretched_posture():
 
 # ------------------------------------------------------------------ 3: observer C vs C^T
 
+
 def test_erratum_3_report_observer_error_is_driven_by_c_transpose_minus_c():
     """With the report's C q' the estimator obeys tau_hat' = K_I (tau_ext - tau_hat +
     (C^T - C) q') (symbolic), and (C^T - C) q' is not zero when the arm moves."""
@@ -98,6 +116,7 @@ def test_erratum_3_report_observer_shows_a_phantom_torque_without_contact():
 
 # ------------------------------------------------------------------ 4: manipulability
 
+
 def test_erratum_4_exact_manipulability_is_the_cauchy_binet_sum_not_l1_l2_sin_q2():
     m = model(3)
     q, p = m.state.q, m.params
@@ -113,8 +132,12 @@ def test_erratum_4_exact_manipulability_is_the_cauchy_binet_sum_not_l1_l2_sin_q2
 
 def test_erratum_4_report_closed_form_is_the_two_link_manipulability():
     m = model(2)
-    assert_trig_identity("det(J J^T) of a 2-link arm - l1^2 l2^2 sin^2 q2",
-                         m["manipulability_squared"], m["manipulability_report_squared"], m.state.q)
+    assert_trig_identity(
+        "det(J J^T) of a 2-link arm - l1^2 l2^2 sin^2 q2",
+        m["manipulability_squared"],
+        m["manipulability_report_squared"],
+        m.state.q,
+    )
 
 
 def test_erratum_4_report_measure_flags_a_regular_posture_as_singular():
@@ -136,16 +159,18 @@ def test_erratum_4_report_measure_flags_a_regular_posture_as_singular():
 
 # ------------------------------------------------------------------ 5: Task 17 regularisation
 
+
 def test_erratum_5_report_regularised_torque_has_a_pole_for_negative_sin_q2():
     """k_s cos q2 / (l1^2 l2^2 sin^3 q2 + 1e-6) divides by zero at
     q2* = -asin((1e-6 / (l1^2 l2^2))^(1/3)) = -0.0433 rad, inside the active region."""
     l1, l2, _ = _lengths()
-    q_pole = -np.arcsin((1e-6 / (l1 ** 2 * l2 ** 2)) ** (1 / 3))
+    q_pole = -np.arcsin((1e-6 / (l1**2 * l2**2)) ** (1 / 3))
     assert -0.044 < q_pole < -0.043
     assert l1 * l2 * abs(np.sin(q_pole)) < 0.25 * l1 * l2, "the pole is inside the 25 % threshold"
     below, above = (_report_tau2(q_pole + d, 1.0, l1, l2, 1e-6) for d in (-1e-9, 1e-9))
-    assert abs(below) > 1e6 and abs(above) > 1e6 and np.sign(below) != np.sign(above), \
+    assert abs(below) > 1e6 and abs(above) > 1e6 and np.sign(below) != np.sign(above), (
         f"report torque at q2* -+ 1e-9: {below:.3g}, {above:.3g}"
+    )
 
 
 def test_erratum_5_regularised_potential_torque_is_finite_for_both_signs():
@@ -156,17 +181,19 @@ def test_erratum_5_regularised_potential_torque_is_finite_for_both_signs():
     tau = a.fn("singularity_avoidance_report", "q", "k_s", "m_threshold", "eps")
     l1, l2, _ = _lengths()
     k_s, eps, m_th = 1.0, 1e-6, 0.25 * l1 * l2
-    bound = 9 * k_s * np.sqrt(l1 ** 2 * l2 ** 2 * eps / 3) / (16 * eps ** 2)
-    grid = np.concatenate([np.linspace(-0.3, 0.3, 6001), [-np.arcsin((1e-6 / (l1 ** 2 * l2 ** 2)) ** (1 / 3)), 0.0]])
+    bound = 9 * k_s * np.sqrt(l1**2 * l2**2 * eps / 3) / (16 * eps**2)
+    grid = np.concatenate([np.linspace(-0.3, 0.3, 6001), [-np.arcsin((1e-6 / (l1**2 * l2**2)) ** (1 / 3)), 0.0]])
     for q2 in grid:
         value = tau(np.array([0.4, q2, -0.2]), k_s, m_th, eps)
-        assert np.all(np.isfinite(value)) and abs(value[1]) <= bound * (1 + 1e-9), \
+        assert np.all(np.isfinite(value)) and abs(value[1]) <= bound * (1 + 1e-9), (
             f"tau2 at q2 = {q2:.5f}: {value[1]:.6g} (bound {bound:.6g})"
+        )
         mirrored = tau(np.array([0.4, -q2, -0.2]), k_s, m_th, eps)
         assert abs(value[1] + mirrored[1]) <= 1e-9 * max(1.0, abs(value[1])), f"not odd at q2 = {q2}"
 
 
 # ------------------------------------------------------------------ 6: projectors, vector form
+
 
 def test_erratum_6_static_projector_torque_moves_the_tcp_dynamic_does_not():
     """J M^-1 (I - J^T J+^T) != 0: torques projected by the static projector accelerate
@@ -190,6 +217,7 @@ def test_erratum_6_report_tau_null_is_a_matrix_the_torque_is_a_vector():
     tau2 = k.k_s * sp.cos(q[1]) / (p.length[0] ** 2 * p.length[1] ** 2 * sp.sin(q[1]) ** 3)
     as_printed = m["nullspace_projector_static"] * tau2
     assert as_printed.shape == (3, 3), "the printed expression is not a matrix?"
+
     def active(entry):
         entry = sp.piecewise_fold(entry)
         return entry.args[0].expr if isinstance(entry, sp.Piecewise) else entry
@@ -200,6 +228,7 @@ def test_erratum_6_report_tau_null_is_a_matrix_the_torque_is_a_vector():
 
 
 # ------------------------------------------------------------------ 7: square-root damping symmetry
+
 
 def _design_states(count, seed):
     rng = np.random.default_rng(seed)
@@ -216,8 +245,13 @@ def test_erratum_7_literal_sqrt_design_is_symmetric_for_every_spd_kp():
         k_d = damping_sqrt_design(m0, k_p, zeta)
         scale = np.max(np.abs(k_d))
         assert_close("K_d - K_d^T (relative)", (k_d - k_d.T) / scale, np.zeros((3, 3)), atol=1e-10, where=at(q))
-        assert_close("literal vs symmetric design (relative)", k_d / scale,
-                     damping_symmetric_design(m0, k_p, zeta) / scale, atol=1e-10, where=at(q))
+        assert_close(
+            "literal vs symmetric design (relative)",
+            k_d / scale,
+            damping_symmetric_design(m0, k_p, zeta) / scale,
+            atol=1e-10,
+            where=at(q),
+        )
         assert np.linalg.eigvalsh((k_d + k_d.T) / 2)[0] > 0, f"K_d not positive definite{at(q)}"
 
 
@@ -230,20 +264,29 @@ def test_erratum_7_every_mode_of_the_design_has_damping_ratio_zeta():
         for zeta in (0.2, 0.7, 1.0, 1.8):
             k_d = damping_sqrt_design(m0, k_p, zeta)
             omega = np.sqrt(scipy.linalg.eigh(k_p, m0, eigvals_only=True))
-            root = np.sqrt(complex(zeta ** 2 - 1))
+            root = np.sqrt(complex(zeta**2 - 1))
             predicted = np.concatenate([omega * (-zeta + root), omega * (-zeta - root)])
-            system = np.block([[np.zeros((3, 3)), np.eye(3)],
-                               [-np.linalg.solve(m0, k_p), -np.linalg.solve(m0, k_d)]])
+            system = np.block([[np.zeros((3, 3)), np.eye(3)], [-np.linalg.solve(m0, k_p), -np.linalg.solve(m0, k_d)]])
             eig = np.linalg.eigvals(system)
             key = lambda z: (round(z.real, 4), round(z.imag, 4))  # noqa: E731
             # zeta = 1 gives double roots (defective): eigvals is then only sqrt(eps) accurate
             tol = 1e-5 if zeta == 1.0 else 1e-8
-            assert_close(f"roots (zeta = {zeta}), real", np.array(sorted(eig, key=key)).real,
-                         np.array(sorted(predicted, key=key)).real, atol=tol * omega.max(), where=at(q))
-            assert_close(f"roots (zeta = {zeta}), imag", np.array(sorted(eig, key=key)).imag,
-                         np.array(sorted(predicted, key=key)).imag, atol=tol * omega.max(), where=at(q))
+            assert_close(
+                f"roots (zeta = {zeta}), real",
+                np.array(sorted(eig, key=key)).real,
+                np.array(sorted(predicted, key=key)).real,
+                atol=tol * omega.max(),
+                where=at(q),
+            )
+            assert_close(
+                f"roots (zeta = {zeta}), imag",
+                np.array(sorted(eig, key=key)).imag,
+                np.array(sorted(predicted, key=key)).imag,
+                atol=tol * omega.max(),
+                where=at(q),
+            )
             for lam in predicted:
-                pencil = lam ** 2 * m0 + lam * k_d + k_p
+                pencil = lam**2 * m0 + lam * k_d + k_p
                 s = np.linalg.svd(pencil, compute_uv=False)
                 assert s[-1] <= 1e-10 * s[0], f"det(pencil) != 0 at predicted root {lam}{at(q)}"
 
@@ -253,8 +296,10 @@ def test_erratum_7_wrong_side_products_are_what_is_not_symmetric():
     K_p = k I) is that of 2 zeta sqrt(M^-1 K_p) M (factors swapped) and of
     2 zeta sqrt(M K_p), not of the report's formula."""
     for q, m0, k_p, zeta in _design_states(20, 73):
-        for name, design in (("sqrt(M^-1 K_p) M", lambda kp: scipy.linalg.sqrtm(np.linalg.solve(m0, kp)).real @ m0),
-                             ("sqrt(M K_p)", lambda kp: scipy.linalg.sqrtm(m0 @ kp).real)):
+        for name, design in (
+            ("sqrt(M^-1 K_p) M", lambda kp: scipy.linalg.sqrtm(np.linalg.solve(m0, kp)).real @ m0),
+            ("sqrt(M K_p)", lambda kp: scipy.linalg.sqrtm(m0 @ kp).real),
+        ):
             general, scalar = 2 * zeta * design(k_p), 2 * zeta * design(7.0 * np.eye(3))
             asym = np.max(np.abs(general - general.T)) / np.max(np.abs(general))
             assert asym > 1e-3, f"{name} is symmetric ({asym:.2g}) for a general K_p{at(q)}"
@@ -262,6 +307,7 @@ def test_erratum_7_wrong_side_products_are_what_is_not_symmetric():
 
 
 # ------------------------------------------------------------------ 8: sign of tau_null
+
 
 def test_erratum_8_report_sign_pushes_toward_the_singularity():
     """Inside the threshold, both signs of sin q2: with 2.5.7's minus sign,
@@ -290,12 +336,13 @@ def test_erratum_8_report_sign_pushes_toward_the_singularity():
 
 # ------------------------------------------------------------------ 9: missing gravity compensation
 
+
 def _target_postures(x_d, count=3601):
     """Postures of arm3 with the TCP exactly on x_d: phi sampled, both elbows."""
     l1, l2, l3 = _lengths()
     for phi in np.linspace(-np.pi, np.pi, count):
         wrist = np.asarray(x_d) - l3 * np.array([np.cos(phi), np.sin(phi)])
-        c2 = (wrist @ wrist - l1 ** 2 - l2 ** 2) / (2 * l1 * l2)
+        c2 = (wrist @ wrist - l1**2 - l2**2) / (2 * l1 * l2)
         if abs(c2) > 1:
             continue
         for elbow in (1.0, -1.0):
@@ -334,6 +381,7 @@ def test_erratum_9_uncompensated_task8_run_rests_far_from_the_target():
 
 # ------------------------------------------------------------------ 10: J_p of 2.5.6
 
+
 def test_erratum_10_report_jp_has_the_wrong_sign_for_negative_sin_q2():
     """p = 1/m_kin = 1/(l1 l2 |sin q2|): dp/dq2 = -cos q2 sgn(sin q2) / (l1 l2 sin^2 q2).
     The report's J_p = -cos q2 / (l1 l2 sin^2 q2) holds for sin q2 > 0 only; the final
@@ -354,6 +402,7 @@ def test_erratum_10_report_jp_has_the_wrong_sign_for_negative_sin_q2():
 
 # ------------------------------------------------------------------ 11: 2.4.2 acceleration
 
+
 def test_erratum_11_effective_torque_needs_the_acceleration_not_the_velocity():
     """2.4.2 writes tau_e = M(q) q' + C q' + g; along the dynamics M q'' + C q' + g = tau
     holds and the printed M q' form misses by more than 1 N m at most states."""
@@ -370,6 +419,7 @@ def test_erratum_11_effective_torque_needs_the_acceleration_not_the_velocity():
 
 
 # ------------------------------------------------------------------ bookkeeping
+
 
 def test_every_erratum_in_the_doc_has_a_test():
     doc = (ROOT / "docs" / "errata.md").read_text()
@@ -392,17 +442,25 @@ def test_every_erratum_citation_names_an_entry_of_docs_errata_md():
     and none cites SPEC.md's numbering outside SPEC_CITATIONS_PENDING; fails naming the file and the citation."""
     doc = (ROOT / "docs" / "errata.md").read_text(encoding="utf-8")
     numbers = {int(n) for n in re.findall(r"^## (\d+)\.", doc, flags=re.M)}
-    files = [ROOT / "README.md"] + [p for top in CITING for p in sorted((ROOT / top).rglob("*"))
-                                    if p.suffix in (".py", ".md", ".yaml", ".j2", ".c", ".h") and p.is_file()]
+    files = [ROOT / "README.md"] + [
+        p
+        for top in CITING
+        for p in sorted((ROOT / top).rglob("*"))
+        if p.suffix in (".py", ".md", ".yaml", ".j2", ".c", ".h") and p.is_file()
+    ]
     unknown, spec = [], set()
     for path in files:
         rel = path.relative_to(ROOT).as_posix()
         text = path.read_text(encoding="utf-8")
-        unknown += [f"{rel}: {m.group(0)}" for m in CITED.finditer(text)
-                    if not set(map(int, re.findall(r"\d+", m.group(1)))) <= numbers]
+        unknown += [
+            f"{rel}: {m.group(0)}"
+            for m in CITED.finditer(text)
+            if not set(map(int, re.findall(r"\d+", m.group(1)))) <= numbers
+        ]
         if rel != "docs/errata.md" and re.search(r"SPEC(?:\.md)?,? errat", text):
             spec.add(rel)
     assert not unknown, f"citations of errata docs/errata.md does not hold: {unknown}"
-    assert spec == set(SPEC_CITATIONS_PENDING), \
-        f"cite 'docs/errata.md erratum N' instead: {sorted(spec - set(SPEC_CITATIONS_PENDING))}; " \
+    assert spec == set(SPEC_CITATIONS_PENDING), (
+        f"cite 'docs/errata.md erratum N' instead: {sorted(spec - set(SPEC_CITATIONS_PENDING))}; "
         f"no longer citing SPEC (drop from SPEC_CITATIONS_PENDING): {sorted(set(SPEC_CITATIONS_PENDING) - spec)}"
+    )

@@ -4,13 +4,14 @@ Runs on what `make firmware-build` produced (a TEST_PREREQS of `make test`).
 Nothing here skips: a missing toolchain, QEMU or build is a failure that
 says what to install or build.
 """
+
 from __future__ import annotations
 
 import ctypes
 import re
 import shutil
 import subprocess
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -22,17 +23,29 @@ from firmware.figures import stack_usage_file
 from firmware.linkmap import read_link_map, runtime_text_ranges
 from firmware.outputs import OutputError, parse_driver_output
 from firmware.qemu_run import marker_addresses, run_firmware
-from firmware.record_inputs import (FIELDS, RecordingError, build_recording, field_size, load_recording,
-                                    read_trajectory, render_c, write_recording)
-from firmware.rounding_bound import BoundEvaluator, Bounded, module_spec, parameter_leaves, printed_outputs
+from firmware.record_inputs import (
+    RecordingError,
+    load_manifest,
+    load_recording,
+    read_trajectory,
+    record,
+    render_c,
+    write_recording,
+)
+from firmware.rounding_bound import bound_call, lowered_body
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build" / "firmware"
 ROBOT_FILE = str(ROOT / "robots" / "planar3.yaml")
+API = ROOT / "generated" / "api" / "arm3.json"
 PLUGIN = BUILD / "plugin" / "libinsn_count.so"
 TIMEOUT = 120.0
-TOOLS = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "arm-none-eabi-nm": "binutils-arm-none-eabi",
-         "qemu-system-arm": "qemu-system-arm", "gcc": "gcc"}
+TOOLS = {
+    "arm-none-eabi-gcc": "gcc-arm-none-eabi",
+    "arm-none-eabi-nm": "binutils-arm-none-eabi",
+    "qemu-system-arm": "qemu-system-arm",
+    "gcc": "gcc",
+}
 
 
 def require_build(path: Path) -> Path:
@@ -42,18 +55,18 @@ def require_build(path: Path) -> Path:
     return path
 
 
-@lru_cache(maxsize=None)
+@cache
 def recording():
     return load_recording(require_build(BUILD / "recording" / "recording.npz"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def host_output():
     require_build(BUILD / "host" / "reference")
     return check.run_host(BUILD, TIMEOUT)
 
 
-@lru_cache(maxsize=None)
+@cache
 def variant_run(variant: str) -> check.VariantRun:
     """One firmware build run under QEMU, compared with the host, with its figures."""
     require_build(BUILD / variant / "firmware.elf")
@@ -61,6 +74,7 @@ def variant_run(variant: str) -> check.VariantRun:
 
 
 # ------------------------------------------------------- emulator and plugin
+
 
 def test_plugin_counts_known_instruction_streams_exactly():
     elf = require_build(BUILD / "selftest" / "selftest.elf")
@@ -75,7 +89,8 @@ def test_fault_exception_ends_the_run_with_the_fault_status():
     res = run_firmware(require_build(BUILD / "selftest" / "fault.elf"), timeout=TIMEOUT, expect_status=None)
     assert res.status == check.FAULT_STATUS, (
         f"an undefined instruction should end in the fault handler with status {check.FAULT_STATUS}, "
-        f"QEMU returned {res.status}; stdout {res.stdout[-200:]!r} stderr {res.stderr[-200:]!r}")
+        f"QEMU returned {res.status}; stdout {res.stdout[-200:]!r} stderr {res.stderr[-200:]!r}"
+    )
 
 
 def test_region_markers_are_two_distinct_functions():
@@ -84,6 +99,7 @@ def test_region_markers_are_two_distinct_functions():
 
 
 # ------------------------------------------------------------ the recording
+
 
 def test_recording_is_the_closed_loop_of_the_complete_control_law():
     problems, worst = check.closed_loop_problems(host_output(), recording())
@@ -95,7 +111,8 @@ def test_recording_covers_the_wall_contact():
     # The observer must see the contact: Task 10's point is its reaction to it.
     tau_hat = host_output().series("observer_tau_hat")[1]
     assert np.max(np.abs(tau_hat)) > 5.0, (
-        f"largest external-torque estimate {np.max(np.abs(tau_hat)):.3g} N m: the recorded run never touches the wall")
+        f"largest external-torque estimate {np.max(np.abs(tau_hat)):.3g} N m: the recorded run never touches the wall"
+    )
 
 
 def test_recording_c_literals_are_the_recorded_floats():
@@ -103,7 +120,7 @@ def test_recording_c_literals_are_the_recorded_floats():
     text = (BUILD / "recording" / "recording.c").read_text()
     literals = re.findall(r"(-?(?:0x[0-9a-f.]+p[-+]\d+|0\.0))f", text)
     values = np.array([float.fromhex(x) if "x" in x else float(x) for x in literals])
-    flat = np.concatenate([np.concatenate([rec.arrays[name][k] for name, _ in FIELDS]) for k in range(rec.steps)])
+    flat = np.concatenate([np.concatenate([rec.arrays[name][k] for name in rec.arrays]) for k in range(rec.steps)])
     assert values.size == flat.size, f"{values.size} literals in recording.c, {flat.size} recorded values"
     bad = np.nonzero(values != flat.astype(np.float64))[0]
     assert bad.size == 0, f"literal {bad[0]} is {values[bad[0]]!r}, the recording holds {flat[bad[0]]!r}"
@@ -127,25 +144,38 @@ def test_recorder_rejects_a_nonfinite_sample_naming_file_row_and_column(tmp_path
 
 def test_recorder_writes_all_files_or_none(tmp_path, monkeypatch):
     traj = {"t": np.array([0.0, 0.01, 0.02]), "q": np.zeros((3, 3)), "dq": np.zeros((3, 3)), "tau": np.zeros((3, 3))}
-    gains = {"x_d": [0.0, 0.5], "K": np.eye(2), "D": np.eye(2), "D_null": np.eye(3), "k_s": 0.0,
-             "m_threshold": 0.0, "eps": 1e-6, "lam": 0.01, "b": np.ones(3), "K_I": np.eye(3)}
-    rec = build_recording(traj, 3, gains, 10, "test")
+    gains = {
+        "x_d": [0.0, 0.5],
+        "K": np.eye(2),
+        "D": np.eye(2),
+        "D_null": np.eye(3),
+        "k_s": 0.0,
+        "m_threshold": 0.0,
+        "eps": 1e-6,
+        "lam": 0.01,
+        "b": np.ones(3),
+        "K_I": np.eye(3),
+    }
+    api = load_manifest(API)
+    rec = record(api, traj, 3, "complete_control", gains, 10, "test")
     out = tmp_path / "rec"
-    write_recording(build_recording(traj, 3, gains | {"lam": 0.5}, 10, "old"), out)   # the previous recording
+    write_recording(record(api, traj, 3, "complete_control", gains | {"lam": 0.5}, 10, "old"), out, api)  # previous
     before = {p: p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
 
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
+
     with monkeypatch.context() as m:
-        m.setattr(np, "savez", disk_full)     # the last of the three files fails
+        m.setattr(np, "savez", disk_full)  # the last of the three files fails
         with pytest.raises(OSError):
-            write_recording(rec, out)
+            write_recording(rec, out, api)
     after = {p: p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
     assert after == before, "a failed write changed the previous recording or left files behind"
-    write_recording(rec, out)
+    write_recording(rec, out, api)
     assert load_recording(out / "recording.npz").steps == 3
     assert render_c(rec) == (out / "recording.c").read_text()
-    assert all(rec.arrays[name].shape == (3, field_size(size, 3)) for name, size in FIELDS)
+    sizes = {a["name"]: a["size"] for fn in api["functions"] for a in fn["inputs"]}
+    assert all(rec.arrays[name].shape == (3, sizes[name]) for name in rec.arrays)
 
 
 def test_driver_output_parser_rejects_a_run_that_stopped_early():
@@ -157,6 +187,7 @@ def test_driver_output_parser_rejects_a_run_that_stopped_early():
 
 
 # --------------------------------------------------- float target vs host
+
 
 @pytest.mark.parametrize("variant", ["params", "folded"])
 def test_float_firmware_matches_the_double_host_within_the_rounding_bound(variant):
@@ -187,15 +218,18 @@ def test_comparison_flags_an_output_outside_its_bound():
 
 def test_generated_float_object_calls_only_single_precision_math():
     obj = require_build(BUILD / "params" / "arm3.o")
-    undefined = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], check=True, capture_output=True,
-                               text=True).stdout.split()
+    undefined = subprocess.run(
+        ["arm-none-eabi-nm", "-u", str(obj)], check=True, capture_output=True, text=True
+    ).stdout.split()
     symbols = {s for s in undefined if s not in ("U", "w")}
     assert symbols <= {"sinf", "cosf", "sqrtf", "fabsf"}, (
         f"the float build of the generated code calls {sorted(symbols - {'sinf', 'cosf', 'sqrtf', 'fabsf'})} "
-        "(double math or soft-float helpers)")
+        "(double math or soft-float helpers)"
+    )
 
 
 # --------------------------------------------------------------- figures
+
 
 def test_measured_stack_is_at_least_each_functions_static_frame():
     figures = variant_run("params").figures
@@ -206,16 +240,18 @@ def test_measured_stack_is_at_least_each_functions_static_frame():
     # and never accesses [sp, #0]), so the painted depth may be one word less.
     for fn, depth in measured.items():
         if fn in frames:
-            assert depth >= frames[fn][0] - 4, (f"{fn}: painted depth {depth} B more than a word below its "
-                                                f"-fstack-usage frame {frames[fn][0]} B")
+            assert depth >= frames[fn][0] - 4, (
+                f"{fn}: painted depth {depth} B more than a word below its -fstack-usage frame {frames[fn][0]} B"
+            )
     assert 0 < max(measured.values()) < 4096, f"stack measurement out of range: {measured}"
 
 
 def test_runtime_ranges_hold_the_libm_functions_the_generated_code_calls():
     elf = BUILD / "params" / "firmware.elf"
     ranges = runtime_text_ranges(read_link_map(BUILD / "params" / "firmware.map"))
-    table = subprocess.run(["arm-none-eabi-nm", str(require_build(elf))], check=True, capture_output=True,
-                           text=True).stdout
+    table = subprocess.run(
+        ["arm-none-eabi-nm", str(require_build(elf))], check=True, capture_output=True, text=True
+    ).stdout
     addresses = {p[2]: int(p[0], 16) & ~1 for p in (line.split() for line in table.splitlines()) if len(p) == 3}
     for fn in ("sinf", "cosf", "sqrtf"):
         assert any(lo <= addresses[fn] < hi for lo, hi in ranges), f"{fn} at {addresses[fn]:#x} outside {ranges}"
@@ -234,62 +270,107 @@ def test_instruction_counts_are_per_step_and_include_the_library_share():
     assert per["control_step"]["min"] > per["joint_trig"]["min"] + per["complete_control_sc"]["min"]
     # ... and its only libm calls are the shared joint trig: the _sc entry points call none
     assert per["complete_control_sc"]["runtime_median"] == 0, per["complete_control_sc"]
-    assert per["control_step"]["runtime_median"] == per["joint_trig"]["runtime_median"], \
-        (per["control_step"]["runtime_median"], per["joint_trig"]["runtime_median"])
+    assert per["control_step"]["runtime_median"] == per["joint_trig"]["runtime_median"], (
+        per["control_step"]["runtime_median"],
+        per["joint_trig"]["runtime_median"],
+    )
 
 
 # ------------------------------------- the bound against an independent float run
+
 
 def _host_float_library(tmp_path: Path) -> ctypes.CDLL:
     gen = ROOT / "generated" / "c"
     require_build(gen / "arm3.c")
     lib = tmp_path / "libarm3_float.so"
-    subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-DARM3_REAL=float",
-                    f"-I{gen}", str(gen / "arm3.c"), "-lm", "-o", str(lib)], check=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-fPIC",
+            "-shared",
+            "-ffp-contract=off",
+            "-DARM3_REAL=float",
+            f"-I{gen}",
+            str(gen / "arm3.c"),
+            "-lm",
+            "-o",
+            str(lib),
+        ],
+        check=True,
+    )
     return ctypes.CDLL(str(lib))
 
 
-BOUND_CHECK_FUNCTIONS = ("mass_matrix", "coriolis_matrix", "gravity_torque", "forward_dynamics",
-                         "manipulability_gradient", "pseudo_inverse", "nullspace_projector",
-                         "singularity_avoidance", "complete_control", "complete_control_static",
-                         "operational_space_control")
+BOUND_CHECK_FUNCTIONS = (
+    "mass_matrix",
+    "coriolis_matrix",
+    "gravity_torque",
+    "forward_dynamics",
+    "manipulability_gradient",
+    "pseudo_inverse",
+    "nullspace_projector",
+    "singularity_avoidance",
+    "complete_control",
+    "complete_control_static",
+    "operational_space_control",
+    "complete_control_sc",
+    "forward_dynamics_sc",
+    "fk_sc",
+    "jacobian_sc",
+    "gravity_torque_sc",
+    "mass_matrix_sc",
+)
+
+
+def _float_trig(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """sinf, cosf of each float angle, from the C library (what the driver's joint_trig computes)."""
+    libm = ctypes.CDLL("libm.so.6")
+    for fn in (libm.sinf, libm.cosf):
+        fn.restype, fn.argtypes = ctypes.c_float, [ctypes.c_float]
+    flat = q.ravel().tolist()
+    return (
+        np.array([libm.sinf(x) for x in flat], np.float32).reshape(q.shape),
+        np.array([libm.cosf(x) for x in flat], np.float32).reshape(q.shape),
+    )
 
 
 def test_host_float_build_stays_within_the_rounding_bound_on_random_states(tmp_path):
-    """The bound is checked against the generated C compiled for the host in float
+    """The bound (of the bodies derive.codegen prints, `_sc` entry points with sin_q, cos_q
+    from sinf, cosf) is checked against the generated C compiled for the host in float
     (IEEE single, glibc sinf/cosf), on seeded random states, gains and near-singular
-    arms: an evaluation independent of QEMU and of the bound's own arithmetic."""
+    arms: an evaluation independent of QEMU and of the bound's own arithmetic. A bound
+    of another tree than the C's, or sin_q, cos_q taken as exact, can fail it."""
     lib = _host_float_library(tmp_path)
-    spec = module_spec(ROBOT_FILE)
-    fns = {f.name: f for f in spec.functions}
     rng = np.random.default_rng(20240517)
     count = 200
     q = rng.uniform(-np.pi, np.pi, (count, 3))
-    q[:40, 1] = rng.uniform(-0.05, 0.05, 40)          # near the stretched-arm singularity
+    q[:40, 1] = rng.uniform(-0.05, 0.05, 40)  # near the stretched-arm singularity
     inputs = {
-        "q": q, "dq": rng.uniform(-2, 2, (count, 3)), "tau": rng.uniform(-30, 30, (count, 3)),
+        "q": q,
+        "dq": rng.uniform(-2, 2, (count, 3)),
+        "tau": rng.uniform(-30, 30, (count, 3)),
         "x_d": rng.uniform(-0.8, 0.8, (count, 2)),
-        "K": np.tile([40.0, 0.0, 0.0, 40.0], (count, 1)), "D": np.tile([50.0, 0.0, 0.0, 50.0], (count, 1)),
+        "K": np.tile([40.0, 0.0, 0.0, 40.0], (count, 1)),
+        "D": np.tile([50.0, 0.0, 0.0, 50.0], (count, 1)),
         "D_null": np.tile(np.eye(3).ravel() * 5.0, (count, 1)),
-        "k_s": np.full((count, 1), 0.01), "m_threshold": np.full((count, 1), 0.0732),
-        "eps": np.full((count, 1), 1e-6), "lam": rng.uniform(1e-3, 0.1, (count, 1)),
+        "k_s": np.full((count, 1), 0.01),
+        "m_threshold": np.full((count, 1), 0.0732),
+        "eps": np.full((count, 1), 1e-6),
+        "lam": rng.uniform(1e-3, 0.1, (count, 1)),
         "b": rng.uniform(0.0, 2.0, (count, 3)),
     }
     inputs = {k: v.astype(np.float32) for k, v in inputs.items()}
+    inputs["sin_q"], inputs["cos_q"] = _float_trig(inputs["q"])
     params = (ctypes.c_float * 13)()
     lib.arm3_params_default(params)
     worst_ratio = {}
     for name in BOUND_CHECK_FUNCTIONS:
-        fn = fns[name]
-        leaves = {**parameter_leaves(spec, count)}
-        for arg in fn.inputs:
-            data = inputs[arg.name].astype(np.float64).reshape(count, -1)
-            for i, sym in enumerate(arg.values):
-                leaves[sym] = Bounded(data[:, i], np.zeros(count))
-        ev = BoundEvaluator(leaves, count)
-        entries = [ev(x) for out in printed_outputs(fn, False, spec.param_values) for x in out]
+        entries, _ = bound_call(ROBOT_FILE, name, False, inputs, count)
         exact = np.stack([b.v for b in entries], axis=1)
         bound = np.stack([b.e for b in entries], axis=1)
+        fn = lowered_body(ROBOT_FILE, name, False)[0]
         c_fn = getattr(lib, f"arm3_{name}")
         width = exact.shape[1]
         got = np.empty((count, width))
@@ -297,8 +378,9 @@ def test_host_float_build_stays_within_the_rounding_bound_on_random_states(tmp_p
             args = []
             for arg in fn.inputs:
                 value = inputs[arg.name][k]
-                args.append(ctypes.c_float(float(value[0])) if arg.is_scalar else
-                            (ctypes.c_float * value.size)(*value.tolist()))
+                args.append(
+                    ctypes.c_float(float(value[0])) if arg.is_scalar else (ctypes.c_float * value.size)(*value.tolist())
+                )
             out = (ctypes.c_float * width)()
             c_fn(*args, params, out)
             got[k] = np.array(out[:], dtype=np.float64)
@@ -307,8 +389,10 @@ def test_host_float_build_stays_within_the_rounding_bound_on_random_states(tmp_p
         bad = finite & ~(err <= bound)
         if np.any(bad):
             k, i = map(int, np.argwhere(bad)[0])
-            pytest.fail(f"{name} state {k} entry {i}: float C {got[k, i]!r}, exact {exact[k, i]!r}, "
-                        f"|error| {err[k, i]:.3g} > bound {bound[k, i]:.3g} (q = {inputs['q'][k].tolist()})")
+            pytest.fail(
+                f"{name} state {k} entry {i}: float C {got[k, i]!r}, exact {exact[k, i]!r}, "
+                f"|error| {err[k, i]:.3g} > bound {bound[k, i]:.3g} (q = {inputs['q'][k].tolist()})"
+            )
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(finite & (bound > 0), err / bound, 0.0)
         worst_ratio[name] = float(ratio.max())

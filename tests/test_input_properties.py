@@ -10,6 +10,7 @@ Seeded (derandomize=True): the suite runs the same cases every time. The
 normal suite runs PROFILE_EXAMPLES["default"] cases per file kind at parse
 level; `make fuzz-inputs` sets HYPOTHESIS_PROFILE=long for many more.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -36,14 +37,19 @@ ROOT = Path(__file__).resolve().parents[1]
 # Hypothesis caches what it learns (constants of the source) in .hypothesis/: keep the clone clean.
 set_hypothesis_home_dir(os.path.join(tempfile.gettempdir(), "armgen-hypothesis"))
 PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "default")
-PROFILE_EXAMPLES = {"default": {"parse": 220, "run": 60, "cli": 15},
-                    "long": {"parse": 5000, "run": 600, "cli": 200}}[PROFILE]
+PROFILE_EXAMPLES = {"default": {"parse": 220, "run": 60, "cli": 15}, "long": {"parse": 5000, "run": 600, "cli": 200}}[
+    PROFILE
+]
 
 
 def _settings(kind: str):
-    return settings(max_examples=PROFILE_EXAMPLES[kind], derandomize=True, database=None, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
-                                           HealthCheck.data_too_large])
+    return settings(
+        max_examples=PROFILE_EXAMPLES[kind],
+        derandomize=True,
+        database=None,
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large],
+    )
 
 
 def _robot_bases() -> list[dict]:
@@ -55,7 +61,7 @@ def _scenario_bases(duration: float | None = None) -> list[dict]:
     for path in sorted((ROOT / "sim" / "scenarios").glob("*.yaml")):
         data = yaml.safe_load(path.read_text())
         data["robot"] = str((path.parent / data["robot"]).resolve())
-        if duration is not None:          # short runs keep the end-to-end cases fast
+        if duration is not None:  # short runs keep the end-to-end cases fast
             data["duration"] = duration
         bases.append(data)
     return bases
@@ -64,12 +70,63 @@ def _scenario_bases(duration: float | None = None) -> list[dict]:
 ROBOTS, SCENARIOS, SHORT_SCENARIOS = _robot_bases(), _scenario_bases(), _scenario_bases(duration=0.2)
 
 # Numbers as text, written raw into the YAML: extremes, notations, YAML 1.1 look-alikes.
-RAW_NUMBERS = ["1e400", "-1e400", "1e-400", "5e-324", "1e39", "1e-39", "1e10", "1e-10", "1" + "0" * 400,
-               "1e99999999999", ".inf", "-.inf", ".nan", "0", "-0.0", "1e300", "-1e300", "2.5e-3", "-1", "1E+3",
-               "5e4", "1e-3", "0x1F", "1_000", "1:30", "010", "+.5", "1.", '"1/3"', '"1/0"', '"2e-3/4"', "3",
-               "1" * 5000, "1e9", "1e-9", "12345678901234567890.123456789"]
-RETYPED = ["text", "", True, False, None, [], {}, [1, 2], {"a": 1}, "x" * 5000, -7, 0.5, [[1, 2], [3, 4]],
-           "../nowhere.yaml", "\x00", "a\nb", {"design": "sqrt_damping", "zeta": 1}]
+RAW_NUMBERS = [
+    "1e400",
+    "-1e400",
+    "1e-400",
+    "5e-324",
+    "1e39",
+    "1e-39",
+    "1e10",
+    "1e-10",
+    "1" + "0" * 400,
+    "1e99999999999",
+    ".inf",
+    "-.inf",
+    ".nan",
+    "0",
+    "-0.0",
+    "1e300",
+    "-1e300",
+    "2.5e-3",
+    "-1",
+    "1E+3",
+    "5e4",
+    "1e-3",
+    "0x1F",
+    "1_000",
+    "1:30",
+    "010",
+    "+.5",
+    "1.",
+    '"1/3"',
+    '"1/0"',
+    '"2e-3/4"',
+    "3",
+    "1" * 5000,
+    "1e9",
+    "1e-9",
+    "12345678901234567890.123456789",
+]
+RETYPED = [
+    "text",
+    "",
+    True,
+    False,
+    None,
+    [],
+    {},
+    [1, 2],
+    {"a": 1},
+    "x" * 5000,
+    -7,
+    0.5,
+    [[1, 2], [3, 4]],
+    "../nowhere.yaml",
+    "\x00",
+    "a\nb",
+    {"design": "sqrt_damping", "zeta": 1},
+]
 FACTORS = [1e-12, 1e-3, 0.5, 0.999, 1.001, 2.0, 1e3, 1e12, -1.0, 0.0]
 # Operations on the document, and then on its text; repeats weight the draw.
 DATA_OPS = ["delete", "retype", "perturb", "perturb", "perturb", "raw", "raw", "nest", "alias", "recurse", "rename"]
@@ -82,7 +139,7 @@ def _positions(node, out=None, seen=None):
     out, seen = ([] if out is None else out), (set() if seen is None else seen)
     if isinstance(node, (dict, list)) and id(node) not in seen:
         seen.add(id(node))
-        for key in (list(node) if isinstance(node, dict) else range(len(node))):
+        for key in list(node) if isinstance(node, dict) else range(len(node)):
             out.append((node, key))
             _positions(node[key], out, seen)
     return out
@@ -100,8 +157,14 @@ def mutant(draw, bases, data_ops=None, text_ops=None) -> bytes:
         op = draw(st.sampled_from(data_ops))
         # Numbers a run uses (not the task number or the report's stated values).
         unused = {id(c) for c, _ in _positions(data.get("report"))} if isinstance(data, dict) else set()
-        numbers = [(c, k) for c, k in places if isinstance(c[k], (int, float)) and not isinstance(c[k], bool)
-                   and id(c) not in unused and not (c is data and k == "task")]
+        numbers = [
+            (c, k)
+            for c, k in places
+            if isinstance(c[k], (int, float))
+            and not isinstance(c[k], bool)
+            and id(c) not in unused
+            and not (c is data and k == "task")
+        ]
         parent, key = draw(st.sampled_from(numbers if op == "perturb" and numbers else places))
         if op == "delete":
             del parent[key]
@@ -118,7 +181,7 @@ def mutant(draw, bases, data_ops=None, text_ops=None) -> bytes:
             for _ in range(draw(st.integers(1, 40))):
                 value = [value] if draw(st.booleans()) else {"k": value}
             parent[key] = value
-        elif op == "alias":                  # the same object twice: safe_dump writes an anchor and an alias
+        elif op == "alias":  # the same object twice: safe_dump writes an anchor and an alias
             other_parent, other_key = draw(st.sampled_from(places))
             other = other_parent.get(other_key) if isinstance(other_parent, dict) else other_parent[other_key]
             if not any(p is parent for p, _ in _positions(other)) and other is not parent:
@@ -127,11 +190,17 @@ def mutant(draw, bases, data_ops=None, text_ops=None) -> bytes:
             parent[key] = [1]
             parent[key].append(parent[key])
         elif op == "rename" and isinstance(parent, dict):
-            parent[draw(st.sampled_from(["colour", "Name", "links ", "dt_", "K_p", "q0", "name", "robot"]))] = \
+            parent[draw(st.sampled_from(["colour", "Name", "links ", "dt_", "K_p", "q0", "name", "robot"]))] = (
                 parent.pop(key)
+            )
     try:
-        text = yaml.safe_dump(data, default_flow_style=draw(st.sampled_from([False, None, True])), sort_keys=False,
-                              allow_unicode=True, width=draw(st.sampled_from([80, 10**6])))
+        text = yaml.safe_dump(
+            data,
+            default_flow_style=draw(st.sampled_from([False, None, True])),
+            sort_keys=False,
+            allow_unicode=True,
+            width=draw(st.sampled_from([80, 10**6])),
+        )
     except (RecursionError, yaml.YAMLError):
         text = "a: [1\n"
     for token, value in raw.items():
@@ -158,8 +227,9 @@ def mutant(draw, bases, data_ops=None, text_ops=None) -> bytes:
             continue
         elif op == "bomb":
             levels = draw(st.integers(2, 9))
-            head = "".join(f"b{i}: &b{i} [{', '.join(['lol' if i == 0 else f'*b{i - 1}'] * 9)}]\n"
-                           for i in range(levels))
+            head = "".join(
+                f"b{i}: &b{i} [{', '.join(['lol' if i == 0 else f'*b{i - 1}'] * 9)}]\n" for i in range(levels)
+            )
             lines.insert(where, (head + f"bomb: *b{levels - 1}").encode())
         blob = b"\n".join(lines)
     return blob
@@ -181,8 +251,9 @@ def _one_line_refusal(exc: Exception, path: Path) -> str:
 def _assert_valid_robot(robot) -> None:
     """What an accepted robot must be: every value finite and in range in double and float."""
     tiny = np.finfo(np.float32).tiny
-    values = [("gravity", robot.gravity)] + [(f"links[{i}].{k}", getattr(link, k))
-                                             for i, link in enumerate(robot.links) for k in LINK_KEYS]
+    values = [("gravity", robot.gravity)] + [
+        (f"links[{i}].{k}", getattr(link, k)) for i, link in enumerate(robot.links) for k in LINK_KEYS
+    ]
     for name, value in values:
         x = float(value)
         x32 = np.float32(x)
@@ -241,7 +312,7 @@ def test_accepted_scenario_mutant_runs_or_is_refused_in_one_line(folder, blob):
     path = _write(folder, blob, "run.yaml")
     try:
         sc = load_scenario(path)
-        if sc.n_steps > 20_000:           # valid, but too long for a fast suite
+        if sc.n_steps > 20_000:  # valid, but too long for a fast suite
             return
         result = simulate(sc)
     except (ScenarioError, native.SimulationError) as exc:
@@ -259,18 +330,22 @@ def _cli(main, argv) -> tuple[int, str, str]:
 
 @_settings("cli")
 @given(robot_blob=mutant(ROBOTS), scenario_blob=mutant(SCENARIOS))
-def test_failing_mutants_through_the_real_clis_exit_2_with_one_line_and_write_nothing(folder, robot_blob,
-                                                                                       scenario_blob):
+def test_failing_mutants_through_the_real_clis_exit_2_with_one_line_and_write_nothing(
+    folder, robot_blob, scenario_blob
+):
     """python -m derive --robot BAD --out DIR and python -m sim run BAD --out DIR, in process."""
     from derive.__main__ import main as derive_main
     from sim.__main__ import main as sim_main
-    cases = [(derive_main, load_robot, RobotFileError, robot_blob, "cli_robot.yaml", "--robot"),
-             (sim_main, load_scenario, ScenarioError, scenario_blob, "cli_scenario.yaml", "run")]
+
+    cases = [
+        (derive_main, load_robot, RobotFileError, robot_blob, "cli_robot.yaml", "--robot"),
+        (sim_main, load_scenario, ScenarioError, scenario_blob, "cli_scenario.yaml", "run"),
+    ]
     for main, load, error, blob, name, command in cases:
         path = _write(folder, blob, name)
         try:
             load(path)
-            continue                      # accepted: a derivation would take seconds; the parse tests cover it
+            continue  # accepted: a derivation would take seconds; the parse tests cover it
         except error as exc:
             expected = str(exc)
         out = folder / "out_never_written"

@@ -4,6 +4,7 @@ problem, quickly and in bounded memory; every number a person writes is read
 as that number; the sampled damping limit that refuses a scenario before its
 run is where the loop really turns unstable; a run that still diverges says
 what diverged first and why."""
+
 from __future__ import annotations
 
 import os
@@ -17,7 +18,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.robot import (DEPENDENCY_MODULES, IMPORTED_MODULES, PROJECT_PACKAGES, RobotFileError, load_robot)
+from derive.robot import DEPENDENCY_MODULES, IMPORTED_MODULES, PROJECT_PACKAGES, RobotFileError, load_robot
 from sim import native
 from sim.gains import check_sampled_limits, damping_terms, resolve
 from sim.model import generated_model
@@ -29,12 +30,15 @@ ROOT = Path(__file__).resolve().parents[1]
 ARM3 = ROOT / "robots" / "planar3.yaml"
 LINK = "{length: 0.5, mass: 2, com: 0.25, inertia: 0.04, damping: 0.5}"
 ROBOT = f"name: arm2\ngravity: 9.81\nlinks:\n  - {LINK}\n  - {LINK}\n"
-SCENARIO = (f"robot: {ARM3}\nduration: 1.0\ndt: 0.001\nq0_deg: [90, -45, 35]\n"
-            "controller: {type: cartesian_impedance, x_d: [-0.5, 0.5], K: 40, D: 50}\n"
-            "wall: {point: [-0.2, 0.0], normal: [1.0, 0.0], stiffness: 50000.0, damping: 300.0}\n")
+SCENARIO = (
+    f"robot: {ARM3}\nduration: 1.0\ndt: 0.001\nq0_deg: [90, -45, 35]\n"
+    "controller: {type: cartesian_impedance, x_d: [-0.5, 0.5], K: 40, D: 50}\n"
+    "wall: {point: [-0.2, 0.0], normal: [1.0, 0.0], stiffness: 50000.0, damping: 300.0}\n"
+)
 # The classic "billion laughs": 9 levels of 9 aliases, 10^9 strings from a few hundred bytes.
-LAUGHS = "".join(f"{c}: &{c} [{','.join([repr('lol') if c == 'a' else '*' + chr(ord(c) - 1)] * 9)}]\n"
-                 for c in "abcdefghi")
+LAUGHS = "".join(
+    f"{c}: &{c} [{','.join([repr('lol') if c == 'a' else '*' + chr(ord(c) - 1)] * 9)}]\n" for c in "abcdefghi"
+)
 LOADERS = {"robot": (load_robot, RobotFileError), "scenario": (load_scenario, ScenarioError)}
 
 
@@ -61,10 +65,18 @@ def _write(tmp_path, content, name="input.yaml") -> Path:
 SHARED = [
     # (id, content from the valid file's text, field, words of the problem)
     ("billion_laughs", lambda v: LAUGHS + v, "e[0]", "expands to more than"),
-    ("deep_flow_nesting", lambda v: v + "extra: " + "[" * 5000 + "]" * 5000 + "\n", "extra" + "[0]" * 31,
-     "nested deeper than 32"),
-    ("deep_block_nesting", lambda v: v + "extra:\n" + "".join(" " * i + "- \n" for i in range(1, 60)),
-     "extra" + "[0]" * 31, "nested deeper than 32"),
+    (
+        "deep_flow_nesting",
+        lambda v: v + "extra: " + "[" * 5000 + "]" * 5000 + "\n",
+        "extra" + "[0]" * 31,
+        "nested deeper than 32",
+    ),
+    (
+        "deep_block_nesting",
+        lambda v: v + "extra:\n" + "".join(" " * i + "- \n" for i in range(1, 60)),
+        "extra" + "[0]" * 31,
+        "nested deeper than 32",
+    ),
     ("duplicate_top_key", lambda v: v + v.splitlines()[1] + "\n", None, "duplicate key"),
     ("binary_garbage", lambda v: bytes(range(256)) * 4, "<file>", "UTF-8"),
     ("nul_byte", lambda v: v.encode()[:10] + b"\x00" + v.encode()[10:], "<file>", "control character U+0000"),
@@ -102,14 +114,19 @@ def test_bad_file_is_one_line_naming_file_and_field_fast_and_small(tmp_path, kin
 
 def test_alias_bomb_in_a_value_that_a_message_would_print_is_refused_before_expanding(tmp_path):
     """The issue's case: the expansion lands in `name`, which an error message printed whole."""
-    path = _write(tmp_path, "".join(LAUGHS.splitlines(keepends=True)[:4]) + "name: [*d, *d]\ngravity: 9.81\nlinks: []\n")
+    path = _write(
+        tmp_path, "".join(LAUGHS.splitlines(keepends=True)[:4]) + "name: [*d, *d]\ngravity: 9.81\nlinks: []\n"
+    )
     _refused(path, load_robot, RobotFileError, "name[0]", "billion laughs")
 
 
 @pytest.mark.parametrize("kind", LOADERS)
 def test_nested_duplicate_key_is_refused_naming_its_full_field(tmp_path, kind):
-    text = ROBOT.replace("mass: 2,", "mass: 2, mass: 3,", 1) if kind == "robot" else \
-        SCENARIO.replace("K: 40,", "K: 40, K: 41,")
+    text = (
+        ROBOT.replace("mass: 2,", "mass: 2, mass: 3,", 1)
+        if kind == "robot"
+        else SCENARIO.replace("K: 40,", "K: 40, K: 41,")
+    )
     field = "links[0].mass" if kind == "robot" else "controller.K"
     _refused(_write(tmp_path, text), *LOADERS[kind], field, "duplicate key", "line 4" if kind == "robot" else "line 5")
 
@@ -121,8 +138,13 @@ def test_paths_that_are_not_readable_files_are_one_line_each(tmp_path, kind):
     (tmp_path / "file").write_text("x")
     (tmp_path / "dangling").symlink_to(tmp_path / "gone")
     os.mkfifo(tmp_path / "fifo")
-    cases = {tmp_path / "absent.yaml": "No such file", tmp_path: "is a directory", tmp_path / "file" / "x.yaml":
-             "Not a directory", tmp_path / "dangling": "No such file", tmp_path / "fifo": "not a regular file"}
+    cases = {
+        tmp_path / "absent.yaml": "No such file",
+        tmp_path: "is a directory",
+        tmp_path / "file" / "x.yaml": "Not a directory",
+        tmp_path / "dangling": "No such file",
+        tmp_path / "fifo": "not a regular file",
+    }
     for path, words in cases.items():
         _refused(path, load, error, "<file>", words)
 
@@ -130,20 +152,36 @@ def test_paths_that_are_not_readable_files_are_one_line_each(tmp_path, kind):
 @pytest.mark.parametrize("kind", LOADERS)
 def test_huge_string_value_is_printed_truncated(tmp_path, kind):
     """A 100 000-character value in a field whose message shows it: the line stays short."""
-    text = ROBOT.replace("name: arm2", "name: " + "a" * 100_000) if kind == "robot" else \
-        SCENARIO.replace("type: cartesian_impedance", "type: " + "a" * 100_000)
-    message = _refused(_write(tmp_path, text), *LOADERS[kind], "name" if kind == "robot" else "controller.type",
-                       "100000 characters")
+    text = (
+        ROBOT.replace("name: arm2", "name: " + "a" * 100_000)
+        if kind == "robot"
+        else SCENARIO.replace("type: cartesian_impedance", "type: " + "a" * 100_000)
+    )
+    message = _refused(
+        _write(tmp_path, text), *LOADERS[kind], "name" if kind == "robot" else "controller.type", "100000 characters"
+    )
     assert len(message) < 400, f"message is {len(message)} characters"
 
 
 def test_numbers_as_people_write_them_are_numbers_in_both_kinds(tmp_path):
     """1e-3, 5e4 and 1E+3 (strings to PyYAML's YAML 1.1) are numbers in robot and scenario files."""
-    robot = load_robot(_write(tmp_path, ROBOT.replace("damping: 0.5", "damping: 1e-3", 1)
-                              .replace("mass: 2", "mass: 5e0", 1).replace("gravity: 9.81", "gravity: 1E+1"), "r.yaml"))
+    robot = load_robot(
+        _write(
+            tmp_path,
+            ROBOT.replace("damping: 0.5", "damping: 1e-3", 1)
+            .replace("mass: 2", "mass: 5e0", 1)
+            .replace("gravity: 9.81", "gravity: 1E+1"),
+            "r.yaml",
+        )
+    )
     assert (robot.links[0].damping, robot.links[0].mass, robot.gravity) == (sp.Rational(1, 1000), 5, 10)
-    sc = load_scenario(_write(tmp_path, SCENARIO.replace("dt: 0.001", "dt: 1e-3").replace("stiffness: 50000.0",
-                                                                                        "stiffness: 5e4"), "s.yaml"))
+    sc = load_scenario(
+        _write(
+            tmp_path,
+            SCENARIO.replace("dt: 0.001", "dt: 1e-3").replace("stiffness: 50000.0", "stiffness: 5e4"),
+            "s.yaml",
+        )
+    )
     assert (sc.dt, sc.wall.stiffness, sc.n_steps) == (1e-3, 5e4, 1000), (sc.dt, sc.wall.stiffness, sc.n_steps)
 
 
@@ -151,13 +189,26 @@ def test_yaml_1_1_surprises_are_text_not_numbers_or_booleans(tmp_path):
     """Under YAML 1.2 rules 010 is ten (not octal 8), and 1:30 / yes are text (not 90 / True)."""
     robot = load_robot(_write(tmp_path, ROBOT.replace("mass: 2", "mass: 010", 1), "r.yaml"))
     assert robot.links[0].mass == 10, robot.links[0].mass
-    _refused(_write(tmp_path, ROBOT.replace("mass: 2", "mass: 1:30", 1)), load_robot, RobotFileError,
-             "links[0].mass", "expected a number", "'1:30'")
-    _refused(_write(tmp_path, ROBOT.replace("mass: 2", "mass: yes", 1)), load_robot, RobotFileError,
-             "links[0].mass", "expected a number", "'yes'")
+    _refused(
+        _write(tmp_path, ROBOT.replace("mass: 2", "mass: 1:30", 1)),
+        load_robot,
+        RobotFileError,
+        "links[0].mass",
+        "expected a number",
+        "'1:30'",
+    )
+    _refused(
+        _write(tmp_path, ROBOT.replace("mass: 2", "mass: yes", 1)),
+        load_robot,
+        RobotFileError,
+        "links[0].mass",
+        "expected a number",
+        "'yes'",
+    )
 
 
 # --- robot files: values as the targets hold them -------------------------------------
+
 
 def _link_file(**fields) -> str:
     values = dict(length="0.5", mass="2", com="0.25", inertia="0.04", damping="0.5")
@@ -219,7 +270,7 @@ def _mass_matrix(lengths, masses, coms, inertias, q) -> np.ndarray:
         jv = np.zeros((2, n))
         for j in range(k + 1):
             r = com - joints[j]
-            jv[:, j] = [-r[1], r[0]]                 # z x r
+            jv[:, j] = [-r[1], r[0]]  # z x r
         jw = np.array([[1.0] * (k + 1) + [0.0] * (n - k - 1)])
         m += masses[k] * jv.T @ jv + inertias[k] * jw.T @ jw
     return m
@@ -253,6 +304,7 @@ def test_zero_com_and_inertia_on_a_middle_link_makes_M_singular_only_somewhere()
 def test_the_independent_mass_matrix_is_the_derived_one():
     """The oracle above is M of the generated code at the report's arm (so its verdicts count)."""
     from sim_helpers import numpy_module
+
     arm3 = numpy_module()
     q = np.array([0.4, -1.2, 2.0])
     third = 1 / 3
@@ -266,11 +318,18 @@ def test_middle_link_singular_message_says_can_not_always(tmp_path):
     assert "every configuration" not in message and "singular where" in message, message
 
 
-NAMES = [("over_64_characters", "a" * 65, "longer than 64"), ("stdlib_math", "math", "standard-library"),
-         ("stdlib_os", "os", "standard-library"), ("numpy", "numpy", "the generated code imports"),
-         ("casadi", "casadi", "the generated code imports"), ("cffi", "cffi", "the generated code imports"),
-         ("dependency_sympy", "sympy", "depends on"), ("project_sim", "sim", "this project's packages"),
-         ("project_derive", "derive", "this project's packages"), ("project_tests", "tests", "this project's")]
+NAMES = [
+    ("over_64_characters", "a" * 65, "longer than 64"),
+    ("stdlib_math", "math", "standard-library"),
+    ("stdlib_os", "os", "standard-library"),
+    ("numpy", "numpy", "the generated code imports"),
+    ("casadi", "casadi", "the generated code imports"),
+    ("cffi", "cffi", "the generated code imports"),
+    ("dependency_sympy", "sympy", "depends on"),
+    ("project_sim", "sim", "this project's packages"),
+    ("project_derive", "derive", "this project's packages"),
+    ("project_tests", "tests", "this project's"),
+]
 
 
 @pytest.mark.parametrize("name, words", [c[1:] for c in NAMES], ids=[c[0] for c in NAMES])
@@ -285,6 +344,7 @@ def test_module_lists_cover_every_import_of_the_generated_code():
     for template in (ROOT / "templates").glob("[pc]*/*.j2"):
         imported |= set(re.findall(r"^\s*(?:import|from)\s+([A-Za-z_]\w*)", template.read_text(), re.M))
     import sys
+
     missing = {m for m in imported if m not in sys.stdlib_module_names and m not in IMPORTED_MODULES}
     assert imported and not missing, f"templates import {sorted(missing)}, not refused as names"
     assert {"derive", "sim", "firmware", "armgen", "tests", "benchmarks"} <= PROJECT_PACKAGES
@@ -301,10 +361,18 @@ SCENARIO_VALUES = [
     ("q0_1e300", ("q0_deg: [90, -45, 35]", "q0: [1e300, 0, 0]"), "q0[0]", "1000 rad"),
     ("q0_deg_beyond", ("q0_deg: [90, -45, 35]", "q0_deg: [90, 1e6, 35]"), "q0_deg[1]", "1000 rad"),
     ("dq0_huge", ("dt: 0.001", "dt: 0.001\ndq0: [0, 0, 1e5]"), "dq0[2]", "1000 rad/s"),
-    ("noise_sample_time_huge", ("dt: 0.001", "dt: 0.001\nnoise: {seed: 1, q: {power: 1e-4, sample_time: 1e300}}"),
-     "noise.q.sample_time", "more than the limit"),
-    ("noise_std_huge", ("dt: 0.001", "dt: 0.001\nnoise: {seed: 1, q: {power: 1e10, sample_time: 0.01}}"),
-     "noise.q.power", "standard deviation"),
+    (
+        "noise_sample_time_huge",
+        ("dt: 0.001", "dt: 0.001\nnoise: {seed: 1, q: {power: 1e-4, sample_time: 1e300}}"),
+        "noise.q.sample_time",
+        "more than the limit",
+    ),
+    (
+        "noise_std_huge",
+        ("dt: 0.001", "dt: 0.001\nnoise: {seed: 1, q: {power: 1e10, sample_time: 0.01}}"),
+        "noise.q.power",
+        "standard deviation",
+    ),
     ("gain_beyond_1e150", ("K: 40,", "K: 1e200,"), "controller.K", "beyond 1e150"),
     ("robot_path_with_nul", (f"robot: {ARM3}", 'robot: "a\\0b"'), "robot", "NUL"),
     ("robot_path_too_long", (f"robot: {ARM3}", "robot: " + "a" * 5000), "robot", "longer than 4096"),
@@ -320,9 +388,10 @@ def test_scenario_value_out_of_bounds_is_one_line_not_an_exception(tmp_path, edi
 
 def test_damping_design_that_cannot_be_built_is_one_line(tmp_path):
     """symmetric_damping needs a positive definite K_p; a singular one is refused naming the design."""
-    text = SCENARIO.replace("controller: {type: cartesian_impedance, x_d: [-0.5, 0.5], K: 40, D: 50}",
-                            "controller: {type: joint_pd, q_d_deg: [0, 0, 0], K_p: [0, 1, 1], "
-                            "K_d: {design: symmetric_damping, zeta: 1}}")
+    text = SCENARIO.replace(
+        "controller: {type: cartesian_impedance, x_d: [-0.5, 0.5], K: 40, D: 50}",
+        "controller: {type: joint_pd, q_d_deg: [0, 0, 0], K_p: [0, 1, 1], K_d: {design: symmetric_damping, zeta: 1}}",
+    )
     path = _write(tmp_path, text)
     with pytest.raises(ScenarioError, match=re.escape(f"{path}: controller.K_d.design: symmetric_damping cannot")):
         simulate(load_scenario(path))
@@ -330,16 +399,28 @@ def test_damping_design_that_cannot_be_built_is_one_line(tmp_path):
 
 # --- the sampled damping limit ------------------------------------------------------------
 
-FREE = {"robot": str(ARM3), "duration": 0.03, "dt": 0.001, "q0_deg": [30, 40, 50], "dq0": [0.1, -0.2, 0.3],
-        "joint_damping": [0, 0, 0]}
+FREE = {
+    "robot": str(ARM3),
+    "duration": 0.03,
+    "dt": 0.001,
+    "q0_deg": [30, 40, 50],
+    "dq0": [0.1, -0.2, 0.3],
+    "joint_damping": [0, 0, 0],
+}
 DAMPED = [
     ("K_d", {"type": "joint_pd", "q_d_deg": [30, 40, 50], "K_p": 0, "K_d": 5000}, "M^-1 K_d"),
     ("D", {"type": "cartesian_impedance", "q_d_deg": [30, 40, 50], "K": 0, "D": 5000}, "M^-1 J^T D J"),
     ("D_null", {"type": "complete_control", "q_d_deg": [30, 40, 50], "K": 0, "D": 0, "D_null": 5000}, "N D_null"),
-    ("D_null", {"type": "complete_control_static", "q_d_deg": [30, 40, 50], "K": 0, "D": 0, "D_null": 5000},
-     "N D_null"),
-    ("D", {"type": "operational_space_control", "q_d_deg": [30, 40, 50], "K": 0, "D": 5000, "D_null": 0},
-     "J^T Lambda D J"),
+    (
+        "D_null",
+        {"type": "complete_control_static", "q_d_deg": [30, 40, 50], "K": 0, "D": 0, "D_null": 5000},
+        "N D_null",
+    ),
+    (
+        "D",
+        {"type": "operational_space_control", "q_d_deg": [30, 40, 50], "K": 0, "D": 5000, "D_null": 0},
+        "J^T Lambda D J",
+    ),
 ]
 
 
@@ -358,8 +439,13 @@ def _fastest_mode_growth(data) -> tuple[float, float]:
     k_eff = sum(t.matrix for t in damping_terms(sc, model, gains, sc.q0))
     lam, modes = np.linalg.eig(np.linalg.solve(model.mass_matrix(sc.q0), k_eff))
     top = np.argmax(np.abs(lam))
-    record = native.run(sc.robot.name, loop_config(sc, gains, measurement_noise(None, sc.dof, sc.n_steps, sc.dt)),
-                        sc.q0, sc.dq0, sc.n_steps)
+    record = native.run(
+        sc.robot.name,
+        loop_config(sc, gains, measurement_noise(None, sc.dof, sc.n_steps, sc.dt)),
+        sc.q0,
+        sc.dq0,
+        sc.n_steps,
+    )
     amplitude = np.abs(np.linalg.solve(modes, record["dq"].T)[top])
     return (amplitude[20] / amplitude[0]) ** (1 / 20), abs(1 - sc.dt * lam[top])
 
@@ -377,7 +463,7 @@ def test_sampled_damping_limit_is_where_the_loop_turns_unstable(gain, controller
         assert abs(measured - predicted) < 5e-3, f"{gain} x{factor}: grows x{measured:.4f}, predicted x{predicted:.4f}"
         assert (measured < 1) == stable, f"{gain} = {largest * factor:.4g}: the mode grows x{measured:.4f} per step"
         if stable:
-            simulate(parse_scenario(data, ROOT / "sim" / "scenarios" / "limit.yaml"))   # not refused
+            simulate(parse_scenario(data, ROOT / "sim" / "scenarios" / "limit.yaml"))  # not refused
 
 
 def test_wall_and_joint_friction_are_held_to_rk4s_limit_naming_the_field():
@@ -402,8 +488,9 @@ def test_diverging_run_says_what_diverged_first_and_why():
     with pytest.raises(native.SimulationError) as info:
         simulate(parse_scenario(data, ROOT / "sim" / "scenarios" / "diverge.yaml"))
     message = str(info.value)
-    assert "\n" not in message and message.startswith(f"{ROOT / 'sim' / 'scenarios' / 'diverge.yaml'}: "
-                                                       "controller.K_p: the state became non-finite"), message
+    assert "\n" not in message and message.startswith(
+        f"{ROOT / 'sim' / 'scenarios' / 'diverge.yaml'}: controller.K_p: the state became non-finite"
+    ), message
     assert re.search(r"joint \d's (speed|angle) \(d?q\[\d\]\) diverged first", message), message
     assert "per step, and none without K_p" in message and "reduce dt or stiffness" not in message, message
 
@@ -411,6 +498,9 @@ def test_diverging_run_says_what_diverged_first_and_why():
 def test_diverging_run_without_a_sampled_cause_says_so():
     """A target 1e30 m away: the limits hold, so the line says the cause is unknown and gives the torque."""
     data = {**FREE, "duration": 1.0, "controller": {"type": "cartesian_impedance", "x_d": [1e30, 0], "K": 40, "D": 10}}
-    with pytest.raises(native.SimulationError, match=r": run: the state became non-finite .* why unknown: .*"
-                                                    r"the torque there was 3\.\d+e\+31 N m$"):
+    with pytest.raises(
+        native.SimulationError,
+        match=r": run: the state became non-finite .* why unknown: .*"
+        r"the torque there was 3\.\d+e\+31 N m$",
+    ):
         simulate(parse_scenario(data, ROOT / "sim" / "scenarios" / "far.yaml"))

@@ -12,28 +12,29 @@ For every generated function, every input entry and every robot parameter:
 that one entry NaN, the others seeded valid values, at configurations where
 each Piecewise picks each branch (asserted below, with an mpmath evaluation of
 the conditions); plus the clean state, which must be finite everywhere.
-Targets: the numpy module, the C bindings on build/c/libarm3.so (as `make
+Targets: the numpy module, the C bindings on generated/python/libarm3.so (as `make
 bindings` built it), the saved CasADi functions, the bindings on a float build
 of the same recipe, folded double and float builds (strict portable flags),
 and the C-only _sc entry points (double, float, folded), whose sin_q[i] and
 cos_q[i] stand for sin q_i and cos q_i: an angle sum's sin or cos reads the
 sin and cos of every joint in it, a joint's own sin only sin_q[i].
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 
+import codegen_helpers as h
 import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
-import codegen_helpers as h
 from armgen.modules import import_generated
 from derive.codegen.sincos_inputs import sincos_functions
 
 GENERATED = h.GENERATED
-LIBRARY = h.ROOT / "build" / "c" / "libarm3.so"
+LIBRARY = h.GENERATED / "python" / "libarm3.so"
 MODULE = h.module_spec(h.ARM3)
 FUNCTIONS = {fn.name: fn for fn in MODULE.functions}
 SC_VARIANTS = {variant.name: (fn, variant) for fn, variant in sincos_functions(MODULE)}
@@ -49,6 +50,7 @@ SC_TARGETS = ("sc_double", "sc_float", "sc_double_folded")
 
 
 # ------------------------------------------------- the expected pattern, from the spec
+
 
 class Reads:
     """Per expression node, the input symbols it reads: its free symbols,
@@ -124,6 +126,7 @@ def piecewise_conditions(fn) -> list:
 
 # ----------------------------------------------------------------- the states
 
+
 def configurations(fn) -> list[tuple[str, dict]]:
     """(branch, {input: value}) valid configurations; with m_threshold both branches."""
     rng = np.random.default_rng(SEED + h.seed_of(fn.name))
@@ -175,7 +178,7 @@ class Cases:
     def _poison(self, state, pstate, label, what):
         if label.startswith("params "):
             pstate[what] = np.nan
-        elif isinstance(what, tuple):       # ("sin" | "cos", q_j)
+        elif isinstance(what, tuple):  # ("sin" | "cos", q_j)
             state[f"{what[0]}_q"][list(self.fn.input("q").values).index(what[1])] = np.nan
         else:
             for arg in self.fn.inputs:
@@ -198,6 +201,7 @@ class Cases:
 
 # ----------------------------------------------------------------- the targets
 
+
 class Targets:
     """Loaded targets; a short repr (a failure's traceback prints fixtures)."""
 
@@ -218,8 +222,7 @@ class Targets:
         jobs, libs = [], {}
         for name, (real, fold) in builds.items():
             libs[name] = build_dir / f"lib{robot}_{name}.so"
-            jobs.append(["gcc", *h.STRICT, "-O2", "-fPIC", "-shared", *h.build_flags(robot.upper(), real, fold),
-                         "-o", libs[name], c_dir / f"{robot}.c", "-lm"])
+            jobs.append(h.shared_library_job([c_dir / f"{robot}.c"], libs[name], robot, real, fold))
         build_dir.mkdir(parents=True, exist_ok=True)
         h.compile_all(jobs)
         self.c = {name: h.load_build(MODULE, c_dir, libs[name], *builds[name]) for name in builds}
@@ -242,16 +245,21 @@ class Targets:
         build = self.c[target]
         if build.fold:
             return build.call(fn, cases.inputs, None)
-        rows = [build.call(fn, {k: v[i:i + 1] for k, v in cases.inputs.items()}, cases.params[i])
-                for i in range(cases.count)]
+        rows = [
+            build.call(fn, {k: v[i : i + 1] for k, v in cases.inputs.items()}, cases.params[i])
+            for i in range(cases.count)
+        ]
         return [np.concatenate([r[k] for r in rows]) for k in range(len(fn.outputs))]
 
     def _casadi(self, fn, args, cases: Cases) -> list[np.ndarray]:
         import casadi
+
         f = casadi.Function.load(str(GENERATED / "casadi" / "arm3" / f"{fn.name}.casadi"))
         count = cases.count
-        cols = [np.concatenate(list(a), axis=1) if len(arg.shape) == 2 else a.reshape(count, -1).T
-                for arg, a in zip(fn.inputs, args)]
+        cols = [
+            np.concatenate(list(a), axis=1) if len(arg.shape) == 2 else a.reshape(count, -1).T
+            for arg, a in zip(fn.inputs, args)
+        ]
         pmat = np.array([[p[f_.symbol] for f_ in MODULE.params] for p in cases.params]).T
         res = f.map(count)(*cols, pmat)
         res = res if isinstance(res, (list, tuple)) else [res]
@@ -260,7 +268,7 @@ class Targets:
             r = np.array(r)
             if len(arg.shape) == 2:
                 c = arg.shape[1]
-                outs.append(np.stack([r[:, k * c:(k + 1) * c] for k in range(count)]))
+                outs.append(np.stack([r[:, k * c : (k + 1) * c] for k in range(count)]))
             else:
                 outs.append(r.T.reshape((count, *arg.shape)))
         return outs
@@ -286,7 +294,8 @@ def assert_nan_pattern(target: str, cases: Cases, got: list) -> None:
                     raise AssertionError(
                         f"{target}: {(cases.variant or fn).name}: NaN in {label} (configuration: avoidance {branch}) "
                         f"gave {arg.name}[{j}] ({arg.labels[j]}) = {value!r}; expected "
-                        f"{'NaN: the entry is a free symbol of it' if expect_nan else 'a finite value: it does not read the entry'}")
+                        f"{'NaN: the entry is a free symbol of it' if expect_nan else 'a finite value: it does not read the entry'}"
+                    )
 
 
 @pytest.mark.parametrize("name", list(FUNCTIONS))

@@ -7,12 +7,12 @@ friction added, so x'' = Jt q'' + Jt' q' of the closed loop is computed from M,
 C, g and the Jacobians, not from the law's own expression. Seeded states away
 from the stretched/folded singularities (|sin q2| > 0.2), random full gains.
 """
+
 from __future__ import annotations
 
 import warnings
 
 import numpy as np
-
 from sim_helpers import numpy_module
 
 SEED = 20261214
@@ -28,13 +28,20 @@ def _states():
         q = rng.uniform(-np.pi, np.pi, 3)
         if abs(np.sin(q[1])) < 0.2:
             continue
-        yield (q, rng.uniform(-3, 3, 3), rng.uniform(-1, 1, 2), rng.uniform(-60, 60, (2, 2)),
-               rng.uniform(-20, 20, (2, 2)), rng.uniform(0, 3, 3), rng.uniform(-5, 5, (3, 3)))
+        yield (
+            q,
+            rng.uniform(-3, 3, 3),
+            rng.uniform(-1, 1, 2),
+            rng.uniform(-60, 60, (2, 2)),
+            rng.uniform(-20, 20, (2, 2)),
+            rng.uniform(0, 3, 3),
+            rng.uniform(-5, 5, (3, 3)),
+        )
 
 
 def _law(q, dq, x_d, k, d, b, d_null, lam=0.0):
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")          # lam = 0 warns: the exact law, away from singularities here
+        warnings.simplefilter("ignore")  # lam = 0 warns: the exact law, away from singularities here
         return ARM.operational_space_control(q, dq, x_d, k, d, b, d_null, lam)
 
 
@@ -77,6 +84,14 @@ def test_without_its_friction_model_the_tcp_is_no_longer_decoupled():
 
 def test_lam_keeps_it_finite_at_the_stretched_singularity():
     q = np.array([0.3, 0.0, 0.0])
-    tau = _law(q, np.array([0.5, -0.2, 0.1]), np.array([0.5, 0.2]), 15 * np.eye(2), 4 * np.eye(2), np.ones(3),
-               5 * np.eye(3), lam=1e-3)
+    tau = _law(
+        q,
+        np.array([0.5, -0.2, 0.1]),
+        np.array([0.5, 0.2]),
+        15 * np.eye(2),
+        4 * np.eye(2),
+        np.ones(3),
+        5 * np.eye(3),
+        lam=1e-3,
+    )
     assert np.all(np.isfinite(tau)), f"tau = {tau} at q2 = q3 = 0 with lam = 1e-3"

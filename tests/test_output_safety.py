@@ -8,6 +8,7 @@ command-line runs show each writer goes through it: `sim report --out .` in a
 clone, derive into a folder of templates, derive into a file, a link, below a
 file or a read-only parent (refused before the derivation starts).
 """
+
 from __future__ import annotations
 
 import json
@@ -53,8 +54,11 @@ def snapshot(folder: Path) -> dict:
 
 
 def files(folder: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file() and META not in p.relative_to(folder).parts}
+    return {
+        str(p.relative_to(folder)): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and META not in p.relative_to(folder).parts
+    }
 
 
 def write(folder, owner: str, contents: dict[str, str], force: bool = False) -> OutputFolder:
@@ -83,8 +87,11 @@ def test_a_file_below_a_file_and_a_link_are_refused_in_one_line(tmp_path):
     (tmp_path / "real").mkdir()
     os.symlink(tmp_path / "real", tmp_path / "link")
     before = snapshot(tmp_path)
-    for path, problem in ((tmp_path / "f.txt", "is a file"), (tmp_path / "f.txt" / "sub" / "out", "is a file"),
-                          (tmp_path / "link", "symbolic link")):
+    for path, problem in (
+        (tmp_path / "f.txt", "is a file"),
+        (tmp_path / "f.txt" / "sub" / "out", "is a file"),
+        (tmp_path / "link", "symbolic link"),
+    ):
         for force in (False, True):
             with pytest.raises(OutputError) as err:
                 OutputFolder(path, "a", tool="test", force=force)
@@ -100,9 +107,14 @@ def test_protected_folders_are_refused_unless_forced(tmp_path, monkeypatch):
     cwd = tmp_path / "work" / "here"
     cwd.mkdir(parents=True)
     monkeypatch.chdir(cwd)
-    cases = {Path("/"): "root folder", ROOT: "repository armgen runs from", Path("."): "current directory",
-             tmp_path / "work": "parent of the current directory", Path.home(): "home directory",
-             clone: "git repository"}
+    cases = {
+        Path("/"): "root folder",
+        ROOT: "repository armgen runs from",
+        Path("."): "current directory",
+        tmp_path / "work": "parent of the current directory",
+        Path.home(): "home directory",
+        clone: "git repository",
+    }
     for path, what in cases.items():
         with pytest.raises(OutputError) as err:
             OutputFolder(path, "a", tool="test")
@@ -118,7 +130,7 @@ def test_a_folder_holding_files_no_manifest_lists_is_refused(tmp_path):
     out = tmp_path / "out"
     write(out, "a", {"x.txt": "1", "sub/y.txt": "2"})
     (out / "sub" / "__pycache__").mkdir()
-    OutputFolder(out, "b", tool="test")                  # only a's files: another owner may join
+    OutputFolder(out, "b", tool="test")  # only a's files: another owner may join
     for extra in ("notes.txt", "sub/notes.txt", "empty/", "link"):
         target = out / extra
         if extra == "link":
@@ -204,9 +216,12 @@ def test_an_unchanged_rewrite_touches_nothing_and_the_manifest_is_deterministic(
     time.sleep(0.01)
     write(out, "robot", contents)
     assert snapshot(out) == before, "an unchanged rewrite touched files"
-    expected = {"format": 1, "owner": "robot", "tool": "test",
-                "files": {"a/b.txt": hashlib.sha256(b"first\n").hexdigest(),
-                          "z.txt": hashlib.sha256(b"last\n").hexdigest()}}
+    expected = {
+        "format": 1,
+        "owner": "robot",
+        "tool": "test",
+        "files": {"a/b.txt": hashlib.sha256(b"first\n").hexdigest(), "z.txt": hashlib.sha256(b"last\n").hexdigest()},
+    }
     text = (out / META / "robot.json").read_text()
     assert json.loads(text) == expected and text == json.dumps(expected, indent=1) + "\n"
     assert manifest_bytes("robot", "test", dict(reversed(list(expected["files"].items())))) == text.encode()
@@ -230,8 +245,9 @@ def test_a_manifest_naming_a_path_outside_the_folder_is_refused(tmp_path):
     write(out, "a", {"x.txt": "1"})
     victim = tmp_path / "victim.txt"
     victim.write_text("keep\n")
-    (out / META / "a.json").write_text(json.dumps({"format": 1, "owner": "a", "tool": "t",
-                                                    "files": {"../victim.txt": "0" * 64}}))
+    (out / META / "a.json").write_text(
+        json.dumps({"format": 1, "owner": "a", "tool": "t", "files": {"../victim.txt": "0" * 64}})
+    )
     with pytest.raises(OutputError) as err:
         write(out, "a", {"x.txt": "2"})
     assert "a.json: files:" in str(err.value) and "\n" not in str(err.value)
@@ -241,8 +257,11 @@ def test_a_manifest_naming_a_path_outside_the_folder_is_refused(tmp_path):
 # ---------------------------------------------------------------- failures
 def _previous(out: Path) -> dict:
     """A previous output of owner a beside a user's file; returns its snapshot."""
-    write(out, "a", {"keep.txt": "same\n", "change.txt": "old\n", "sub/drop.txt": "dropped\n",
-                     "sub2/change2.txt": "old2\n"})
+    write(
+        out,
+        "a",
+        {"keep.txt": "same\n", "change.txt": "old\n", "sub/drop.txt": "dropped\n", "sub2/change2.txt": "old2\n"},
+    )
     (out / "user.txt").write_text("user\n")
     return snapshot(out)
 
@@ -264,6 +283,7 @@ def test_a_permission_error_at_any_rename_leaves_the_previous_output_exactly(tmp
             if len(calls) == fail_at:
                 raise PermissionError(13, "Permission denied", str(args[1]))
             return real[name](*args, **kwargs)
+
         return call
 
     def attempt(fail_at):
@@ -280,7 +300,7 @@ def test_a_permission_error_at_any_rename_leaves_the_previous_output_exactly(tmp
 
     out = tmp_path / "count"
     _previous(out)
-    attempt(fail_at=0)                                   # a clean run: how many renames a commit makes
+    attempt(fail_at=0)  # a clean run: how many renames a commit makes
     total = len(calls)
     assert total >= 6, calls
     assert files(out) == {**{k: v.encode() for k, v in NEW.items()}, "user.txt": b"user\n"}
@@ -307,6 +327,7 @@ def test_ctrl_c_just_after_any_rename_gives_the_previous_output_or_the_whole_new
             if len(calls) == after:
                 raise KeyboardInterrupt
             return result
+
         return call
 
     def attempt(out, after):
@@ -329,8 +350,9 @@ def test_ctrl_c_just_after_any_rename_gives_the_previous_output_or_the_whole_new
         if n < total:
             assert snapshot(out) == before, f"interrupted after rename {n} of {total}: previous output changed"
         else:
-            assert files(out) == {**{k: v.encode() for k, v in NEW.items()}, "user.txt": b"user\n"}, \
+            assert files(out) == {**{k: v.encode() for k, v in NEW.items()}, "user.txt": b"user\n"}, (
                 "interrupted after the commit point: the committed output was rolled back"
+            )
         assert stages(out) == [], f"rename {n}: stage left behind"
 
 
@@ -375,8 +397,12 @@ with OutputFolder(out, "a", tool="test", force=True).transaction() as tx:
 
 def _start_blocked(tmp_path, out: Path, block_at: int) -> subprocess.Popen:
     ready = tmp_path / f"ready-{out.name}"
-    proc = subprocess.Popen([sys.executable, "-c", BLOCKING_RUN, str(out), str(ready), str(block_at),
-                             json.dumps(NEW)], env=ENV, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", BLOCKING_RUN, str(out), str(ready), str(block_at), json.dumps(NEW)],
+        env=ENV,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 30
     while not ready.exists():
         assert proc.poll() is None, f"the run ended before blocking: {proc.stderr.read()}"
@@ -390,7 +416,7 @@ def test_sigterm_during_the_commit_rolls_back_and_leaves_no_stage(tmp_path):
     stage, and the process still ends by SIGTERM."""
     out = tmp_path / "out"
     before = _previous(out)
-    proc = _start_blocked(tmp_path, out, block_at=3)    # after the journal and the first renamed file
+    proc = _start_blocked(tmp_path, out, block_at=3)  # after the journal and the first renamed file
     assert snapshot(out) != before, "the run blocked before changing anything: the test proves nothing"
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == -signal.SIGTERM, proc.stderr.read()
@@ -419,7 +445,7 @@ def test_a_run_killed_after_its_manifest_was_written_is_finished_by_the_next_ope
     out = tmp_path / "out"
     _previous(out)
     with monkeypatch.context() as m:
-        m.setattr(output, "_finish", lambda *args: None)   # the process dies right after the commit point
+        m.setattr(output, "_finish", lambda *args: None)  # the process dies right after the commit point
         write(out, "a", NEW, force=True)
     assert len(stages(out)) == 1 and (out / "sub").exists()
     (out / META / "stage-killedwhilestaging" / "new").mkdir(parents=True)
@@ -435,7 +461,7 @@ def test_a_live_runs_stage_is_not_taken_for_a_killed_one(tmp_path):
     folder = OutputFolder(out, "a", tool="test")
     with folder.transaction() as tx:
         tx.write_text("x.txt", "2")
-        OutputFolder(out, "b", tool="test")             # another run opens the folder meanwhile
+        OutputFolder(out, "b", tool="test")  # another run opens the folder meanwhile
         assert len(stages(out)) == 1, "the open removed a live run's stage"
     assert files(out) == {"x.txt": b"2"}
 
@@ -456,25 +482,35 @@ def test_remove_and_make_clean_delete_only_the_manifests_files(tmp_path):
     shutil.copytree(ROOT / "mk", copy / "mk")
     shutil.copytree(ROOT / "armgen", copy / "armgen", ignore=shutil.ignore_patterns("__pycache__"))
     (copy / "build" / "c").mkdir(parents=True)
-    proc = subprocess.run(["make", "clean"], cwd=copy, capture_output=True, text=True, timeout=60,
-                          env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    proc = subprocess.run(
+        ["make", "clean"],
+        cwd=copy,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"},
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert not (copy / "build").exists()
     assert files(rep) == {"other.txt": b"z", "mine.txt": b"user\n"}, files(rep)
-    proc = subprocess.run(["python3", "-m", "armgen.output", "remove", str(rep)], cwd=copy,
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        ["python3", "-m", "armgen.output", "remove", str(rep)], cwd=copy, capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 0 and files(rep) == {"mine.txt": b"user\n"}, proc.stderr
     (rep / "mine.txt").unlink()
-    subprocess.run(["python3", "-m", "armgen.output", "remove", str(rep)], cwd=copy, check=True, timeout=60,
-                   capture_output=True)
+    subprocess.run(
+        ["python3", "-m", "armgen.output", "remove", str(rep)], cwd=copy, check=True, timeout=60, capture_output=True
+    )
     assert not rep.exists(), "an emptied report folder was left"
 
 
 # ------------------------------------------------------------ command lines
 def _one_error_line(proc, path) -> str:
     lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {path}: "), \
-        (proc.returncode, proc.stderr)
+    assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {path}: "), (
+        proc.returncode,
+        proc.stderr,
+    )
     assert "Traceback" not in proc.stderr
     return lines[0]
 
@@ -489,8 +525,14 @@ def test_sim_report_out_dot_in_a_clone_refuses_and_deletes_nothing(tmp_path):
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "."], cwd=clone, check=True)
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "x"], cwd=clone, check=True)
     before = snapshot(clone)
-    proc = subprocess.run([sys.executable, "-m", "sim", "report", "--out", "."], cwd=clone, env=ENV,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim", "report", "--out", "."],
+        cwd=clone,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert "current directory" in _one_error_line(proc, ".") and proc.stdout == "", "simulated first"
     assert snapshot(clone) == before
 
@@ -519,7 +561,8 @@ def test_derive_into_a_folder_of_templates_refuses_and_with_force_keeps_them(tmp
     assert {rel: after[rel] for rel in before} == before, "a template changed or went"
     owned = json.loads((out / META / "derive-arm2.json").read_text())["files"]
     assert "c/arm2.c" in owned and set(owned) == set(after) - set(before) - {
-        rel for rel in after if after[rel] == "dir" or rel.startswith(META)}
+        rel for rel in after if after[rel] == "dir" or rel.startswith(META)
+    }
 
 
 @pytest.fixture
@@ -528,6 +571,7 @@ def fast_derivation(monkeypatch):
     import dataclasses
 
     from derive.codegen import generate as generate_module
+
     lower_all = generate_module.lower_all
 
     def lower_some(module):
@@ -535,6 +579,7 @@ def fast_derivation(monkeypatch):
         lowered = lower_all(dataclasses.replace(module, functions=keep))
         object.__setattr__(module, "functions", keep)
         return lowered
+
     monkeypatch.setattr(generate_module, "lower_all", lower_some)
     return generate_module.generate
 
@@ -558,8 +603,9 @@ def test_a_second_robot_in_the_same_folder_leaves_the_first_ones_files_alone(tmp
     fast_derivation(load_robot(robot), out)
     again = snapshot(out)
     theirs = set(json.loads((out / META / "derive-arm2b.json").read_text())["files"])
-    assert {rel: again[rel] for rel in theirs} == {rel: both[rel] for rel in theirs}, \
+    assert {rel: again[rel] for rel in theirs} == {rel: both[rel] for rel in theirs}, (
         "regenerating arm2 changed arm2b's files"
+    )
     assert again["c/arm2.c"] != both["c/arm2.c"], "arm2 was not regenerated with its new mass"
 
 
@@ -572,24 +618,36 @@ def test_derive_refuses_a_bad_out_in_one_line_before_the_derivation(tmp_path, mo
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("the derivation started before --out was checked")
+
     monkeypatch.setattr(cli, "derive_model", must_not_run)
     monkeypatch.setattr(generate_module, "derive_model", must_not_run)
     (tmp_path / "f").write_text("user\n")
     (tmp_path / "d").mkdir()
     os.symlink(tmp_path / "d", tmp_path / "l")
-    out = {"file": tmp_path / "f", "below a file": tmp_path / "f" / "out", "symlink": tmp_path / "l",
-           "read-only parent": READ_ONLY / "armgen-out"}[case]
+    out = {
+        "file": tmp_path / "f",
+        "below a file": tmp_path / "f" / "out",
+        "symlink": tmp_path / "l",
+        "read-only parent": READ_ONLY / "armgen-out",
+    }[case]
     assert cli.main(["--robot", str(_robot(tmp_path)), "--out", str(out)]) == 2
     captured = capsys.readouterr()
-    assert captured.out == "" and captured.err.startswith(f"error: {out}: --out: ") \
-        and captured.err.count("\n") == 1, captured
+    assert captured.out == "" and captured.err.startswith(f"error: {out}: --out: ") and captured.err.count("\n") == 1, (
+        captured
+    )
 
 
 def test_the_derive_command_line_refuses_a_file_fast_and_without_traceback(tmp_path):
     (tmp_path / "f").write_text("user\n")
     t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path / "f")], cwd=ROOT, env=ENV,
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "derive", "--out", str(tmp_path / "f")],
+        cwd=ROOT,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert "is a file" in _one_error_line(proc, tmp_path / "f")
     assert time.monotonic() - t0 < 3, f"took {time.monotonic() - t0:.1f} s: the derivation ran first"
 
@@ -605,18 +663,32 @@ def test_the_other_writers_refuse_a_bad_folder_before_any_work(tmp_path, monkeyp
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("work started before the output folder was checked")
+
     monkeypatch.setattr(sim.run, "simulate", must_not_run)
     monkeypatch.setattr(sim.report, "simulate", must_not_run)
     monkeypatch.setattr(firmware.check, "plugin_selftest", must_not_run)
     (tmp_path / "f").write_text("user\n")
     bad = tmp_path / "f" / "out"
     scenario = ROOT / "sim" / "scenarios" / "task10_observer_wall.yaml"
-    runs = {"--out": [lambda: sim.__main__.main(["run", str(scenario), "--out", str(bad)]),
-                      lambda: sim.__main__.main(["report", "--out", str(bad)]),
-                      lambda: firmware.record_inputs.main(["--scenario", str(tmp_path / "absent.yaml"),
-                                                           "--trajectory", str(tmp_path / "absent.csv"),
-                                                           "--out", str(bad)])],
-            "--build": [lambda: firmware.check.main(["--build", str(bad)])]}
+    runs = {
+        "--out": [
+            lambda: sim.__main__.main(["run", str(scenario), "--out", str(bad)]),
+            lambda: sim.__main__.main(["report", "--out", str(bad)]),
+            lambda: firmware.record_inputs.main(
+                [
+                    "--api",
+                    str(tmp_path / "absent.json"),
+                    "--scenario",
+                    str(tmp_path / "absent.yaml"),
+                    "--trajectory",
+                    str(tmp_path / "absent.csv"),
+                    "--out",
+                    str(bad),
+                ]
+            ),
+        ],
+        "--build": [lambda: firmware.check.main(["--build", str(bad)])],
+    }
     for option, mains in runs.items():
         for main in mains:
             assert main() == 2

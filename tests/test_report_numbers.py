@@ -11,15 +11,24 @@ of erratum 1.
 Task 8: the printed Jacobians, their determinants (erratum 2) and the joint
 angles they were evaluated at, recovered from the printed matrices themselves.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import scipy.linalg
+from derive_helpers import (
+    PRINTED_DET_REACHABLE,
+    PRINTED_J_REACHABLE,
+    PRINTED_J_UNREACHABLE,
+    TASK8_Q0_DEG,
+    arm,
+    assert_close,
+    joint_angles_from_pose_jacobian,
+    settle_impedance,
+)
 
 from derive.gain_design import damping_sqrt_design
-from derive_helpers import (PRINTED_DET_REACHABLE, PRINTED_J_REACHABLE, PRINTED_J_UNREACHABLE, TASK8_Q0_DEG, arm,
-                            assert_close, joint_angles_from_pose_jacobian, settle_impedance)
 
 # ------------------------------------------------------------------ the report's text
 
@@ -30,9 +39,9 @@ PRINTED_KD = {
     1.0: [[9.28, 3.72, 1.06], [3.72, 8.82, 0.70], [1.06, 0.70, 1.68]],
     1.8: [[16.71, 6.69, 1.91], [6.70, 6.87, 1.25], [1.90, 1.26, 3.03]],
 }
-TYPO = (1.0, (1, 1))                       # erratum 1: printed 8.82
+TYPO = (1.0, (1, 1))  # erratum 1: printed 8.82
 
-PRINTED_DIGITS = 1e-4                      # the Jacobians are printed to 4 decimals
+PRINTED_DIGITS = 1e-4  # the Jacobians are printed to 4 decimals
 
 
 def _model_kd(zeta: float) -> np.ndarray:
@@ -46,6 +55,7 @@ def _lengths() -> list[float]:
 
 # ------------------------------------------------------------------ Task 7
 
+
 @pytest.mark.parametrize("zeta", sorted(PRINTED_KD))
 def test_task7_kd_tables_match_the_model_to_the_printed_hundredth(zeta):
     model_kd, printed = _model_kd(zeta), np.array(PRINTED_KD[zeta])
@@ -53,8 +63,9 @@ def test_task7_kd_tables_match_the_model_to_the_printed_hundredth(zeta):
         for j in range(3):
             if (zeta, (i, j)) == TYPO:
                 continue
-            assert abs(printed[i, j] - model_kd[i, j]) <= 0.01 + 1e-12, \
+            assert abs(printed[i, j] - model_kd[i, j]) <= 0.01 + 1e-12, (
                 f"K_d(zeta={zeta})[{i + 1},{j + 1}]: printed {printed[i, j]}, model {model_kd[i, j]:.4f}"
+            )
 
 
 def test_task7_kd_entries_are_correctly_rounded_except_the_typo_and_three_zeta_1_8_entries():
@@ -97,19 +108,26 @@ def test_task7_printed_tables_scale_linearly_in_zeta():
             for j in range(3):
                 if (i, j) == TYPO[1]:
                     continue
-                assert abs(scaled[i, j] - base[i, j]) <= 0.01 / zeta + 0.005, \
+                assert abs(scaled[i, j] - base[i, j]) <= 0.01 / zeta + 0.005, (
                     f"K_d({zeta})[{i + 1},{j + 1}] / {zeta} = {scaled[i, j]:.4f} vs K_d(1.0) {base[i, j]}"
+                )
 
 
 def test_task7_design_with_kp_10i_is_2_zeta_sqrt10_sqrt_m():
     """SPEC's recovery argument: for K_p = k I the design is 2 zeta sqrt(k) M0^1/2."""
     mass = arm().fn("mass_matrix", "q")(np.deg2rad(TASK7_Q0_DEG))
     for zeta in PRINTED_KD:
-        assert_close(f"K_d({zeta})", _model_kd(zeta), 2 * zeta * np.sqrt(TASK7_KP) * scipy.linalg.sqrtm(mass).real,
-                     atol=1e-12, rtol=1e-12)
+        assert_close(
+            f"K_d({zeta})",
+            _model_kd(zeta),
+            2 * zeta * np.sqrt(TASK7_KP) * scipy.linalg.sqrtm(mass).real,
+            atol=1e-12,
+            rtol=1e-12,
+        )
 
 
 # ------------------------------------------------------------------ Tasks 2-4
+
 
 def test_task3_hanging_tcp_pose_is_0_minus_1_minus_90_deg():
     pose = arm().fn("fk", "q")(np.deg2rad([-90.0, 0.0, 0.0]))
@@ -124,6 +142,7 @@ def test_task4_gravity_compensation_holds_the_start_at_rest():
 
 
 # ------------------------------------------------------------------ Task 8
+
 
 def test_task8_printed_jacobians_give_unit_length_1_3_links():
     """SPEC: the printed Jacobians independently give l_i = 1/3 (|(sin, cos)| = 1)."""
@@ -166,7 +185,7 @@ def test_task8_reachable_rest_posture_and_its_det_are_not_unique():
     phi = q.sum()
     l1, l2, l3 = _lengths()
     wrist = np.array([0.0, 0.5]) - l3 * np.array([np.cos(phi), np.sin(phi)])
-    q2 = -np.sign(q[1]) * np.arccos((wrist @ wrist - l1 ** 2 - l2 ** 2) / (2 * l1 * l2))   # the other elbow
+    q2 = -np.sign(q[1]) * np.arccos((wrist @ wrist - l1**2 - l2**2) / (2 * l1 * l2))  # the other elbow
     q1 = np.arctan2(wrist[1], wrist[0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
     mirrored = np.array([q1, q2, phi - q1 - q2])
     assert_close("TCP of the mirrored elbow", fk(mirrored)[:2], [0.0, 0.5], atol=1e-12)
@@ -174,5 +193,6 @@ def test_task8_reachable_rest_posture_and_its_det_are_not_unique():
     rest, speed = settle_impedance(a, np.deg2rad(TASK8_Q0_DEG), [0.0, 0.5])
     assert speed < 1e-6, f"not at rest after 60 s: |dq| = {speed:.3g}"
     assert_close("TCP at rest (simulated)", fk(rest)[:2], [0.0, 0.5], atol=1e-6)
-    assert abs(np.linalg.det(jac(rest)) - PRINTED_DET_REACHABLE) > 0.05, \
+    assert abs(np.linalg.det(jac(rest)) - PRINTED_DET_REACHABLE) > 0.05, (
         f"simulated rest posture {np.rad2deg(rest)} deg has det {np.linalg.det(jac(rest)):.4f}"
+    )

@@ -1,5 +1,6 @@
 """The robot file: exact values in, every malformed file out with one line
 naming the file, the field and the problem, and nothing written."""
+
 from __future__ import annotations
 
 import subprocess
@@ -7,9 +8,9 @@ import sys
 
 import pytest
 import sympy as sp
+from derive_helpers import ARM3, ARM4, ROOT, model
 
 from derive import RobotFileError, derive_model, load_robot
-from derive_helpers import ARM3, ARM4, ROOT, model
 
 LINK = "{length: 0.5, mass: 2, com: 0.25, inertia: 0.04, damping: 0.5}"
 VALID = f"name: arm2\ngravity: 9.81\nlinks:\n  - {LINK}\n  - {LINK}\n"
@@ -88,13 +89,19 @@ def test_cli_on_malformed_file_prints_one_error_line_and_writes_nothing(tmp_path
     bad.write_text(_file(links=[_link(mass="-1"), _link()]))
     before = sorted(p.name for p in tmp_path.rglob("*"))
     out = tmp_path / "out"
-    run = subprocess.run([sys.executable, "-m", "derive", "--robot", str(bad), "--out", str(out)], cwd=tmp_path,
-                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-                         capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [sys.executable, "-m", "derive", "--robot", str(bad), "--out", str(out)],
+        cwd=tmp_path,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 2, f"exit code {run.returncode}, stderr {run.stderr!r}"
     lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0] == f"error: {bad}: links[0].mass: must be > 0, got -1", \
+    assert len(lines) == 1 and lines[0] == f"error: {bad}: links[0].mass: must be > 0, got -1", (
         f"stderr was {run.stderr!r}"
+    )
     assert run.stdout == "", f"nothing should be printed on stdout, got {run.stdout!r}"
     assert not out.exists() and sorted(p.name for p in tmp_path.rglob("*")) == before, "the failed run wrote files"
 
@@ -108,13 +115,20 @@ def test_report_arm_file_holds_exact_spec_values():
         want = (sp.Rational(1, 3), sp.Integer(3), sp.Rational(1, 6), sp.Rational(1, 36))
         assert got == want, f"links[{i}] (length, mass, com, inertia): expected {want}, got {got}"
         # SPEC: a uniform rod, I = m l^2 / 12 exactly.
-        assert link.inertia == link.mass * link.length ** 2 / 12
+        assert link.inertia == link.mass * link.length**2 / 12
 
 
-@pytest.mark.parametrize("text, value", [
-    ('"1/3"', sp.Rational(1, 3)), ("0.1", sp.Rational(1, 10)), ("3", sp.Integer(3)),
-    ('"2.5/5"', sp.Rational(1, 2)), ('"1e-1"', sp.Rational(1, 10)), ('" 2 / 8 "', sp.Rational(1, 4)),
-])
+@pytest.mark.parametrize(
+    "text, value",
+    [
+        ('"1/3"', sp.Rational(1, 3)),
+        ("0.1", sp.Rational(1, 10)),
+        ("3", sp.Integer(3)),
+        ('"2.5/5"', sp.Rational(1, 2)),
+        ('"1e-1"', sp.Rational(1, 10)),
+        ('" 2 / 8 "', sp.Rational(1, 4)),
+    ],
+)
 def test_numbers_in_robot_file_become_exact_rationals(tmp_path, text, value):
     path = tmp_path / "robot.yaml"
     path.write_text(_file(links=[_link(length=text, com="0"), _link()]))
@@ -129,8 +143,9 @@ def test_two_link_file_loads_and_derives(tmp_path):
     m = model(r.dof)
     values = m.params.values(r)
     mass = m.numeric("mass_matrix", values)
-    assert mass.shape == (2, 2) and mass.free_symbols <= set(m.state.q), \
+    assert mass.shape == (2, 2) and mass.free_symbols <= set(m.state.q), (
         f"M of arm2 has free symbols {mass.free_symbols - set(m.state.q)}"
+    )
 
 
 def test_four_link_unequal_arm_file_loads():

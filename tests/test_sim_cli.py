@@ -1,4 +1,5 @@
 """Command line and outputs: `python -m sim run` and `python -m sim report`."""
+
 from __future__ import annotations
 
 import html
@@ -10,11 +11,11 @@ import sys
 import numpy as np
 import pytest
 import yaml
+from sim_helpers import ROOT, SCENARIOS, run, scenario_data
 
 from sim.report import make_report
 from sim.scenario import load_scenario
 from sim.trajectory import read_csv
-from sim_helpers import ROOT, SCENARIOS, run, scenario_data
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -22,9 +23,14 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "task10"
-    proc = subprocess.run([sys.executable, "-m", "sim", "run", str(SCENARIOS / "task10_observer_wall.yaml"),
-                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim", "run", str(SCENARIOS / "task10_observer_wall.yaml"), "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert proc.returncode == 0, proc.stderr
     return out, proc
 
@@ -62,8 +68,14 @@ def _run_cli(tmp_path, data):
     data["robot"] = str(ROOT / "robots" / "planar3.yaml")
     bad.write_text(yaml.safe_dump(data), encoding="utf-8")
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "sim", "run", str(bad), "--out", str(out)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim", "run", str(bad), "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert proc.returncode == 2, proc.returncode
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert not out.exists(), "output written for a failed run"
@@ -79,8 +91,12 @@ def test_a_run_beyond_the_sampled_damping_limit_is_refused_before_it_starts(tmp_
 def test_a_diverging_run_names_the_gain_that_broke_it_in_one_line(tmp_path):
     """A stiff joint spring (K_p = 1e6, dt omega ~ 9) passes the damping pre-check and diverges in
     the loop: one line naming K_p and the quantity that diverged, nothing written."""
-    data = {"duration": 2, "dt": 0.001, "q0_deg": [0, 0, 0],
-            "controller": {"type": "joint_pd", "q_d_deg": [90, 0, 0], "K_p": 1e6, "K_d": 1}}
+    data = {
+        "duration": 2,
+        "dt": 0.001,
+        "q0_deg": [0, 0, 0],
+        "controller": {"type": "joint_pd", "q_d_deg": [90, 0, 0], "K_p": 1e6, "K_d": 1},
+    }
     bad, err = _run_cli(tmp_path, data)
     assert err.startswith(f"error: {bad}: controller.K_p: the state became non-finite"), err
     assert "diverged first" in err and "held spring" in err, err
@@ -153,16 +169,20 @@ def test_a_failing_report_leaves_the_previous_report_untouched(small_report, mon
     out, _, _ = small_report
 
     def files():
-        return {str(p.relative_to(out)): (p.read_bytes(), p.stat().st_mtime_ns)
-                for p in sorted(out.rglob("*")) if p.is_file()}
+        return {
+            str(p.relative_to(out)): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in sorted(out.rglob("*"))
+            if p.is_file()
+        }
+
     before = files()
 
     def broken_page(summary):
         raise RuntimeError("the page failed after the runs' files were written")
+
     monkeypatch.setattr(sim.report, "render_html", broken_page)
     with pytest.raises(RuntimeError, match="page failed"):
-        make_report(out, [load_scenario(SCENARIOS / "task04_gravity_compensation.yaml")],
-                    log=lambda _: None, workers=1)
+        make_report(out, [load_scenario(SCENARIOS / "task04_gravity_compensation.yaml")], log=lambda _: None, workers=1)
     assert files() == before, "the previous report changed"
     leftovers = [p.name for p in (out / ".armgen").iterdir() if p.name.startswith("stage-")]
     assert not leftovers, f"staging directories left behind: {leftovers}"

@@ -5,13 +5,14 @@ of Problem 2.4.5, with tau_ext everything the rigid-body model lacks: the
 wall's J^T F and the plant's joint friction. The oracle filters the recorded
 true external torque through that lag exactly (sim.analysis.first_order_lag).
 """
+
 from __future__ import annotations
 
 import numpy as np
+from sim_helpers import run, worst
 
 from sim import analysis
 from sim.verdicts import PENETRATION_BOUND_M
-from sim_helpers import run, worst
 
 
 def test_tcp_never_passes_the_wall_by_more_than_2_mm():
@@ -19,7 +20,8 @@ def test_tcp_never_passes_the_wall_by_more_than_2_mm():
     assert tr.penetration.max() > 0, "the TCP never touched the wall"
     assert tr.penetration.max() < PENETRATION_BOUND_M, (
         f"penetration {tr.penetration.max() * 1e3:.3f} mm at t = {tr.t[tr.penetration.argmax()]:.3f} s "
-        f"exceeds {PENETRATION_BOUND_M * 1e3} mm")
+        f"exceeds {PENETRATION_BOUND_M * 1e3} mm"
+    )
     assert tr.pose[:, 0].min() > -0.2 - PENETRATION_BOUND_M, f"x went to {tr.pose[:, 0].min()}"
 
 
@@ -32,7 +34,8 @@ def test_at_rest_against_the_wall_the_contact_force_balances_the_impedance_sprin
     spring = g.K @ (tr.pose[-1, :2] - g.x_d)
     assert np.abs(tr.dq[-1]).max() < 1e-3, f"not at rest: dq = {tr.dq[-1]}"
     assert np.allclose(tr.contact_force[-1], spring, rtol=0, atol=1e-3), (
-        f"wall force {tr.contact_force[-1]} N vs K (x - x_d) = {spring} N")
+        f"wall force {tr.contact_force[-1]} N vs K (x - x_d) = {spring} N"
+    )
     expected_depth = spring[0] / r.scenario.wall.stiffness
     assert abs(tr.penetration[-1] - expected_depth) < 1e-6, f"depth {tr.penetration[-1]} vs F/k {expected_depth}"
 
@@ -61,7 +64,7 @@ def test_observer_error_under_5_percent_after_5_over_k_i_of_constant_contact():
     tr, k_i = r.trajectory, r.gains.K_I[0, 0]
     final = tr.tau_ext[-1]
     drift = np.linalg.norm(tr.tau_ext - final, axis=1) / np.linalg.norm(final)
-    constant_from = analysis.settle_time(tr.t, drift, 0.05)   # contact torque within 5 % of its final value
+    constant_from = analysis.settle_time(tr.t, drift, 0.05)  # contact torque within 5 % of its final value
     assert constant_from is not None and constant_from < tr.t[-1] - 5 / k_i, f"contact never constant ({constant_from})"
     after = tr.t >= constant_from + 5.0 / k_i
     rel = np.linalg.norm(tr.tau_hat[after] - tr.tau_ext[after], axis=1) / np.linalg.norm(tr.tau_ext[after], axis=1)
@@ -83,8 +86,9 @@ def test_without_the_wall_the_estimate_stays_small_and_tracks_the_friction():
     peak_free, peak_wall = np.abs(tr.tau_hat).max(), np.abs(wall.tau_hat).max()
     assert peak_free < 0.2 * peak_wall, f"peak |tau_hat| {peak_free:.3g} N m without wall vs {peak_wall:.3g} with"
     ideal = analysis.first_order_lag(tr.tau_ext, free.gains.K_I, free.scenario.dt)
-    assert np.abs(tr.tau_hat - ideal).max() < 0.05 * peak_wall, worst("tau_hat vs lag(friction)", tr.tau_hat, ideal,
-                                                                       tr.t)
+    assert np.abs(tr.tau_hat - ideal).max() < 0.05 * peak_wall, worst(
+        "tau_hat vs lag(friction)", tr.tau_hat, ideal, tr.t
+    )
     assert np.abs(tr.tau_hat[-1]).max() < 1e-2, f"estimate at rest {tr.tau_hat[-1]} N m"
 
 
@@ -95,7 +99,8 @@ def _noise_rms(r) -> float:
 def test_measurement_noise_shows_in_the_estimate_at_task_11_gain():
     noisy, clean = run("task11_observer_noise"), run("task10_observer_wall")
     assert _noise_rms(noisy) > 20 * _noise_rms(clean), (
-        f"estimate noise rms {_noise_rms(noisy):.3g} N m with noise vs {_noise_rms(clean):.3g} without")
+        f"estimate noise rms {_noise_rms(noisy):.3g} N m with noise vs {_noise_rms(clean):.3g} without"
+    )
 
 
 def test_observer_gain_trades_estimate_noise_against_detection_delay():

@@ -1,13 +1,14 @@
 """Measurement noise: Simulink band-limited white noise semantics (held
 N(0, P/Ts) samples), seeded and reproducible, and it reaches the loop only
 through the measurement."""
+
 from __future__ import annotations
 
 import numpy as np
+from sim_helpers import run
 
 from sim.noise import measurement_noise
 from sim.scenario import Noise, NoiseChannel
-from sim_helpers import run
 
 DT = 1e-3
 
@@ -30,7 +31,7 @@ def test_sample_variance_is_power_over_sample_time():
     ts, power = 0.01, 1e-4
     noise = Noise(seed=7, q=NoiseChannel(np.full(3, power), ts), dq=None)
     q = measurement_noise(noise, 3, 200_000, DT)["q"]
-    samples = q[::10]                                   # one value per hold
+    samples = q[::10]  # one value per hold
     var = samples.var(axis=0)
     expected = power / ts
     # 20001 samples per joint: the sample variance's relative std is sqrt(2/N) = 1 %; allow 5 sigma.

@@ -3,18 +3,22 @@
 M and J for the interference checks come from the generated numpy module
 (generated/python/<robot>.py), a separate code path from the C the loop runs.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from sim_helpers import numpy_module, run
 
 from sim import analysis
 from sim.model import generated_model
 from sim.verdicts import AVOIDANCE_M_BOUND, REPORT_AVOIDANCE_M_FRACTION, SELF_MOTION_SPEED
-from sim_helpers import numpy_module, run
 
-WITHOUT, DYNAMIC, STATIC = ("task16_without_nullspace_damping", "task16_with_nullspace_damping",
-                            "task16_with_static_nullspace_damping")
+WITHOUT, DYNAMIC, STATIC = (
+    "task16_without_nullspace_damping",
+    "task16_with_nullspace_damping",
+    "task16_with_static_nullspace_damping",
+)
 
 
 def _tcp_acceleration_of_nullspace_torque(name: str) -> tuple[np.ndarray, object]:
@@ -115,11 +119,15 @@ def test_operational_space_law_leaves_only_the_torque_holds_first_order_tcp_diff
     by holding the torque over a step: the gap halves with dt, and at 1 ms it is
     far below the report's law's 156 mm (erratum 12)."""
     gap_1, gap_half = _osc_tcp_gap(1e-3), _osc_tcp_gap(5e-4)
-    assert 1.7 < gap_1 / gap_half < 2.3, (f"TCP gap {gap_1 * 1e3:.3f} mm at 1 ms, {gap_half * 1e3:.3f} mm at 0.5 ms: "
-                                          f"ratio {gap_1 / gap_half:.2f}, expected ~2 (first order in dt)")
+    assert 1.7 < gap_1 / gap_half < 2.3, (
+        f"TCP gap {gap_1 * 1e3:.3f} mm at 1 ms, {gap_half * 1e3:.3f} mm at 0.5 ms: "
+        f"ratio {gap_1 / gap_half:.2f}, expected ~2 (first order in dt)"
+    )
     base, damped = run(WITHOUT).trajectory, run(DYNAMIC).trajectory
     report_gap = np.linalg.norm(damped.pose[:, :2] - base.pose[:, :2], axis=1).max()
-    assert gap_1 < report_gap / 20, f"operational space {gap_1 * 1e3:.2f} mm vs the report's law {report_gap * 1e3:.1f} mm"
+    assert gap_1 < report_gap / 20, (
+        f"operational space {gap_1 * 1e3:.2f} mm vs the report's law {report_gap * 1e3:.1f} mm"
+    )
     end = np.linalg.norm(run(OSC_DAMPED).trajectory.pose[-1, :2] - run(OSC_DAMPED).gains.x_d)
     assert end < 1e-6, f"the operational-space run ends {end * 1e3:.4f} mm from x_d"
 
@@ -143,7 +151,9 @@ def test_task17_report_threshold_is_a_quarter_of_l1_l2_in_both_runs():
         r = run(name, duration=0.01)
         assert r.gains.controller == "complete_control_report", f"{name}: controller {r.gains.controller}"
         want = 0.25 * _l1_l2(r)
-        assert abs(r.gains.m_threshold - want) < 1e-15, f"{name}: threshold {r.gains.m_threshold!r} vs 0.25 l1 l2 {want!r}"
+        assert abs(r.gains.m_threshold - want) < 1e-15, (
+            f"{name}: threshold {r.gains.m_threshold!r} vs 0.25 l1 l2 {want!r}"
+        )
 
 
 def test_without_report_avoidance_q2_passes_through_zero_and_m_kin_drops_below_threshold():
@@ -154,8 +164,9 @@ def test_without_report_avoidance_q2_passes_through_zero_and_m_kin_drops_below_t
     assert np.any(np.sign(q2) != np.sign(q2[0])), f"q2 stays on one side: from {q2[0]:.2f} to {q2[-1]:.2f} deg"
     low = tr.manipulability_report.min()
     assert low < 0.1 * threshold, f"m_kin only drops to {low:.3g} m^2 (threshold {threshold:.4g})"
-    assert tr.manipulability_report[-1] < threshold, \
+    assert tr.manipulability_report[-1] < threshold, (
         f"at rest m_kin = {tr.manipulability_report[-1]:.3g} is above the threshold {threshold:.4g}"
+    )
 
 
 def test_report_avoidance_keeps_m_kin_above_half_the_threshold_and_q2_on_its_side():
@@ -164,7 +175,8 @@ def test_report_avoidance_keeps_m_kin_above_half_the_threshold_and_q2_on_its_sid
     bound = REPORT_AVOIDANCE_M_FRACTION * r.gains.m_threshold
     k = tr.manipulability_report.argmin()
     assert tr.manipulability_report[k] >= bound, (
-        f"m_kin drops to {tr.manipulability_report[k]:.4g} m^2 at t = {tr.t[k]:.3f} s (bound {bound:.4g})")
+        f"m_kin drops to {tr.manipulability_report[k]:.4g} m^2 at t = {tr.t[k]:.3f} s (bound {bound:.4g})"
+    )
     q2 = _q2_deg(tr)
     q2_bound = np.degrees(np.arcsin(bound / _l1_l2(r)))
     j = np.abs(q2).argmin()
@@ -172,8 +184,7 @@ def test_report_avoidance_keeps_m_kin_above_half_the_threshold_and_q2_on_its_sid
     assert abs(q2[j]) > q2_bound, f"|q2| = {abs(q2[j]):.3g} deg at t = {tr.t[j]:.3f} s (bound {q2_bound:.3g} deg)"
     err = np.linalg.norm(tr.pose[-1, :2] - r.gains.x_d)
     assert err < 1e-3, f"the TCP ends {err:.3g} m from x_d: avoidance disturbs the task"
-    assert np.all(np.isfinite(tr.tau)) and np.abs(tr.tau).max() < 100, \
-        f"torque peaks at {np.abs(tr.tau).max():.3g} N m"
+    assert np.all(np.isfinite(tr.tau)) and np.abs(tr.tau).max() < 100, f"torque peaks at {np.abs(tr.tau).max():.3g} N m"
 
 
 def test_report_avoidance_with_a_tenth_of_k_s_misses_the_bound():
@@ -191,12 +202,14 @@ def test_complete_control_report_in_the_loop_equals_the_generated_numpy_law():
     tr, g = r.trajectory, r.gains
     active = tr.manipulability_report < g.m_threshold
     assert active.sum() > 10, f"avoidance active on only {active.sum()} rows"
-    want = numpy_module().complete_control_report(tr.q_meas, tr.dq_meas, g.x_d, g.K, g.D, g.D_null,
-                                                   g.k_s, g.m_threshold, g.eps, g.lam)
+    want = numpy_module().complete_control_report(
+        tr.q_meas, tr.dq_meas, g.x_d, g.K, g.D, g.D_null, g.k_s, g.m_threshold, g.eps, g.lam
+    )
     diff = np.abs(tr.tau - want)
     k, i = np.unravel_index(diff.argmax(), diff.shape)
     assert diff.max() < 1e-9 * max(1.0, np.abs(want).max()), (
-        f"tau[{k}, {i}] = {tr.tau[k, i]:.12g} (C loop) vs {want[k, i]:.12g} (numpy) at t = {tr.t[k]:.3f} s")
+        f"tau[{k}, {i}] = {tr.tau[k, i]:.12g} (C loop) vs {want[k, i]:.12g} (numpy) at t = {tr.t[k]:.3f} s"
+    )
 
 
 def test_exact_measure_avoidance_keeps_exact_manipulability_above_its_bound():
@@ -207,9 +220,11 @@ def test_exact_measure_avoidance_keeps_exact_manipulability_above_its_bound():
     assert low < 0.1 * threshold, f"without avoidance m only drops to {low:.3g} (threshold {threshold})"
     kept, at = with_.trajectory.manipulability.min(), with_.trajectory.t[with_.trajectory.manipulability.argmin()]
     assert kept > AVOIDANCE_M_BOUND, (
-        f"with avoidance m drops to {kept:.3g} at t = {at:.3f} s (bound {AVOIDANCE_M_BOUND})")
-    assert np.all(np.isfinite(with_.trajectory.tau)) and np.abs(with_.trajectory.tau).max() < 100, \
+        f"with avoidance m drops to {kept:.3g} at t = {at:.3f} s (bound {AVOIDANCE_M_BOUND})"
+    )
+    assert np.all(np.isfinite(with_.trajectory.tau)) and np.abs(with_.trajectory.tau).max() < 100, (
         f"avoidance torque peaks at {np.abs(with_.trajectory.tau).max():.3g} N m"
+    )
 
 
 def test_exact_measure_threshold_is_a_quarter_of_the_exact_manipulabilitys_maximum():

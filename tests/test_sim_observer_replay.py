@@ -10,13 +10,14 @@ gain or dt, or skips a step differs by far more (tau_k for tau_{k-1}: 0.15 N m
 on the wall run), which the physics tolerances of test_sim_contact_observer
 do not see.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from sim_helpers import numpy_module, run, worst
 
 from sim.run import robot_parameters
-from sim_helpers import numpy_module, run, worst
 
 # Both sides evaluate the same expressions in double; the loop's joint trig is
 # shifted from libm's by <= 3 x 2^-53 (stage_trig.h), and the observer
@@ -28,13 +29,19 @@ def replay_observer(r) -> np.ndarray:
     """tau_hat at every step from the generated numpy observer: init on y_0, then step on (y_k, tau_{k-1})."""
     module, tr = numpy_module(), r.trajectory
     n, p = tr.dof, robot_parameters(r.scenario)
-    params = module.Params(length=tuple(p[:n]), mass=tuple(p[n:2 * n]), com=tuple(p[2 * n:3 * n]),
-                           inertia=tuple(p[3 * n:4 * n]), gravity=float(p[4 * n]))
+    params = module.Params(
+        length=tuple(p[:n]),
+        mass=tuple(p[n : 2 * n]),
+        com=tuple(p[2 * n : 3 * n]),
+        inertia=tuple(p[3 * n : 4 * n]),
+        gravity=float(p[4 * n]),
+    )
     sigma, tau_hat = module.observer_init(tr.q_meas[0], tr.dq_meas[0], params=params)
     out = [tau_hat]
     for k in range(1, tr.t.size):
-        sigma, tau_hat = module.observer_step(tr.q_meas[k], tr.dq_meas[k], tr.tau[k - 1], r.gains.K_I,
-                                              r.scenario.dt, sigma, tau_hat, params=params)
+        sigma, tau_hat = module.observer_step(
+            tr.q_meas[k], tr.dq_meas[k], tr.tau[k - 1], r.gains.K_I, r.scenario.dt, sigma, tau_hat, params=params
+        )
         out.append(tau_hat)
     return np.array(out)
 

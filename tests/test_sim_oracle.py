@@ -1,21 +1,24 @@
 """Independent oracle: MuJoCo simulates the same arm (built from the robot
 file, RK4, same step, same joint damping) and must agree with the C loop."""
+
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 import pytest
-
-from derive import load_robot
 from mujoco_oracle import mjcf
 from sim_helpers import ARM3, free_motion, mujoco_free_motion, run_inline, worst
+
+from derive import load_robot
 
 
 # Undamped starts can be chaotic (from [90, -45, 35] rounding differences grow to 1e-3 rad
 # in 5 s), so the cases stay where the two engines' rounding does not explode.
-@pytest.mark.parametrize("q0_deg, damping", [([-60, -30, 20], None), ([-60, -30, 20], [0.0, 0.0, 0.0]),
-                                             ([10, 80, -120], [0.2, 0.2, 0.2])],
-                         ids=["task2_start_robot_damping", "task2_start_undamped", "light_damping_other_start"])
+@pytest.mark.parametrize(
+    "q0_deg, damping",
+    [([-60, -30, 20], None), ([-60, -30, 20], [0.0, 0.0, 0.0]), ([10, 80, -120], [0.2, 0.2, 0.2])],
+    ids=["task2_start_robot_damping", "task2_start_undamped", "light_damping_other_start"],
+)
 def test_mujoco_rk4_agrees_with_the_c_loop_to_1e_6_rad_over_5_s(q0_deg, damping):
     r = run_inline(free_motion(q0_deg, 5.0, dt=1e-3, joint_damping=damping))
     sc, tr = r.scenario, r.trajectory

@@ -5,11 +5,24 @@ Oracles: SymPy energies and gravity of derive/ (not the generated C), scipy
 DOP853 at 1e-12, finite differences of the recorded pose, the numpy module
 generated/python/<robot>.py for the sampled-data reference's control law.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy as sp
+from sim_helpers import (
+    ARM3,
+    SCENARIOS,
+    energy_functions,
+    free_motion,
+    numpy_module,
+    reference_free_motion,
+    reference_zoh,
+    run,
+    run_inline,
+    worst,
+)
 
 from derive import derive_model, load_robot
 from sim import native
@@ -17,8 +30,6 @@ from sim.model import generated_model
 from sim.native import SimulationError
 from sim.run import loop_config
 from sim.scenario import ScenarioError
-from sim_helpers import (ARM3, SCENARIOS, energy_functions, free_motion, numpy_module, reference_free_motion,
-                         reference_zoh, run, run_inline, worst)
 
 
 def _wrap(a):
@@ -124,8 +135,15 @@ def test_sampled_data_pd_within_5e_8_rad_of_a_zoh_reference():
     class NumpyModel:
         forward_dynamics = staticmethod(mod.forward_dynamics)
 
-    ref = reference_zoh(NumpyModel, lambda q, dq: mod.joint_pd(q, dq, g.q_d, g.K_p, g.K_d), sc.q0, sc.dq0,
-                        sc.joint_damping, sc.dt, sc.n_steps)
+    ref = reference_zoh(
+        NumpyModel,
+        lambda q, dq: mod.joint_pd(q, dq, g.q_d, g.K_p, g.K_d),
+        sc.q0,
+        sc.dq0,
+        sc.joint_damping,
+        sc.dt,
+        sc.n_steps,
+    )
     # Measured: 6.4e-9 rad and 8.8e-8 rad/s; the bounds leave a factor ~8 for compiler/libm differences.
     q_ok, dq_ok = np.abs(tr.q - ref[:, :3]).max() < 5e-8, np.abs(tr.dq - ref[:, 3:]).max() < 1e-6
     assert q_ok, worst("q", tr.q, ref[:, :3], tr.t)
@@ -140,18 +158,24 @@ def test_nan_initial_state_is_refused_by_the_loop():
 
 
 def test_exact_projector_at_a_singular_start_fails_with_one_line_not_garbage():
-    data = {**free_motion([0, 0, 0], 0.5),
-            "controller": {"type": "complete_control", "x_d": [0, 0.5], "K": 40, "D": 15, "D_null": 5, "lam": 0.0}}
+    data = {
+        **free_motion([0, 0, 0], 0.5),
+        "controller": {"type": "complete_control", "x_d": [0, 0.5], "K": 40, "D": 15, "D_null": 5, "lam": 0.0},
+    }
     with pytest.raises(SimulationError) as err:
         run_inline(data)
-    assert str(err.value).startswith(f"{SCENARIOS / 'inline.yaml'}: t=0 s: controller returned a non-finite torque"), \
+    assert str(err.value).startswith(f"{SCENARIOS / 'inline.yaml'}: t=0 s: controller returned a non-finite torque"), (
         str(err.value)
+    )
     assert "\n" not in str(err.value)
 
 
 def test_a_step_too_large_for_the_gains_is_refused_before_the_run_naming_the_gain():
     """K_d = 180 I at dt = 1 ms breaks the sampled damping limit (dt lambda_max(M^-1 K_d) = 9.4 >= 2):
     refused before the loop runs, naming K_d (tests/test_input_rules.py proves the limit)."""
-    with pytest.raises(ScenarioError, match=r"task05_pd_overdamped\.yaml: controller\.K_d: breaks the sampled damping "
-                                            r"limit at q0: dt \* lambda_max\(M\^-1 K_d\) = 9\.\d+"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"task05_pd_overdamped\.yaml: controller\.K_d: breaks the sampled damping "
+        r"limit at q0: dt \* lambda_max\(M\^-1 K_d\) = 9\.\d+",
+    ):
         run("task05_pd_overdamped", dt=0.001)

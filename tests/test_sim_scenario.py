@@ -1,5 +1,6 @@
 """Scenario files: every shipped scenario validates; a malformed one is refused
 with one line naming the file and the field, before anything is written."""
+
 from __future__ import annotations
 
 import copy
@@ -8,19 +9,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from sim_helpers import SCENARIOS, scenario_data
 
 from sim.__main__ import main
 from sim.scenario import CONTROLLERS, ScenarioError, load_scenario, parse_scenario
-from sim_helpers import SCENARIOS, scenario_data
 
 # Task 16: the report's law (dynamic projector, static projector, none) + operational space (with, without).
 TASKS_WITH_RUNS = {2: 1, 3: 1, 4: 1, 5: 3, 6: 1, 7: 3, 8: 2, 9: 3, 10: 2, 11: 1, 12: 3, 16: 5, 17: 4}
 
-BASE = {"robot": "../../robots/planar3.yaml", "duration": 1.0, "dt": 0.001, "q0_deg": [90, -45, 35],
-        "controller": {"type": "cartesian_impedance", "x_d": [-0.5, 0.5], "K": 40, "D": 50},
-        "observer": {"K_I": 10},
-        "wall": {"point": [-0.2, 0.0], "normal": [1.0, 0.0], "stiffness": 5e4, "damping": 300.0},
-        "noise": {"seed": 1, "q": {"power": 1e-4, "sample_time": 0.1}}}
+BASE = {
+    "robot": "../../robots/planar3.yaml",
+    "duration": 1.0,
+    "dt": 0.001,
+    "q0_deg": [90, -45, 35],
+    "controller": {"type": "cartesian_impedance", "x_d": [-0.5, 0.5], "K": 40, "D": 50},
+    "observer": {"K_I": 10},
+    "wall": {"point": [-0.2, 0.0], "normal": [1.0, 0.0], "stiffness": 5e4, "damping": 300.0},
+    "noise": {"seed": 1, "q": {"power": 1e-4, "sample_time": 0.1}},
+}
 
 
 def _with(path: list, value):
@@ -59,34 +65,95 @@ MALFORMED = [
     ("wall_zero_normal", _with(["wall", "normal"], [0, 0]), "wall.normal", "zero vector"),
     ("wall_missing_stiffness", _with(["wall", "stiffness"], _DELETE), "wall.stiffness", "missing"),
     ("noise_without_seed", _with(["noise", "seed"], _DELETE), "noise.seed", "non-negative integer"),
-    ("noise_sample_time_off_grid", _with(["noise", "q", "sample_time"], 0.00015), "noise.q.sample_time",
-     "whole number of steps"),
+    (
+        "noise_sample_time_off_grid",
+        _with(["noise", "q", "sample_time"], 0.00015),
+        "noise.q.sample_time",
+        "whole number of steps",
+    ),
     ("observer_too_fast", _with(["observer", "K_I"], 2000), "observer.K_I", "K_I dt"),
     ("joint_damping_negative", {**BASE, "joint_damping": [1, -1, 1]}, "joint_damping[1]", ">= 0"),
     ("both_q0_and_q0_deg", {**BASE, "q0": [0, 0, 0]}, "q0", "not both"),
-    ("damping_design_unknown", {**BASE, "controller": {"type": "joint_pd", "q_d_deg": [0, 0, 0], "K_p": 10,
-                                                      "K_d": {"design": "pole_placement", "zeta": 1}}},
-     "controller.K_d.design", "expected one of"),
-    ("avoidance_without_threshold", {**BASE, "controller": {"type": "complete_control", "x_d": [0, 0.5], "K": 40,
-                                                           "D": 15, "D_null": 5, "k_s": 0.01}},
-     "controller.m_threshold", "must be > 0"),
-    ("report_avoidance_without_eps", {**BASE, "controller": {"type": "complete_control_report", "x_d": [0.8, 0],
-                                                            "K": 40, "D": 15, "D_null": 5, "k_s": 1e-3,
-                                                            "m_threshold": 0.03, "eps": 0}},
-     "controller.eps", "must be > 0"),
+    (
+        "damping_design_unknown",
+        {
+            **BASE,
+            "controller": {
+                "type": "joint_pd",
+                "q_d_deg": [0, 0, 0],
+                "K_p": 10,
+                "K_d": {"design": "pole_placement", "zeta": 1},
+            },
+        },
+        "controller.K_d.design",
+        "expected one of",
+    ),
+    (
+        "avoidance_without_threshold",
+        {
+            **BASE,
+            "controller": {"type": "complete_control", "x_d": [0, 0.5], "K": 40, "D": 15, "D_null": 5, "k_s": 0.01},
+        },
+        "controller.m_threshold",
+        "must be > 0",
+    ),
+    (
+        "report_avoidance_without_eps",
+        {
+            **BASE,
+            "controller": {
+                "type": "complete_control_report",
+                "x_d": [0.8, 0],
+                "K": 40,
+                "D": 15,
+                "D_null": 5,
+                "k_s": 1e-3,
+                "m_threshold": 0.03,
+                "eps": 0,
+            },
+        },
+        "controller.eps",
+        "must be > 0",
+    ),
     ("figures_unknown_panel", {**BASE, "figures": ["bode"]}, "figures", "expected a list of panels"),
-    ("osc_negative_friction", {**BASE, "controller": {"type": "operational_space_control", "x_d": [0, 0.5], "K": 15,
-                                                      "D": 4, "D_null": 5, "friction": [1, -1, 1]}},
-     "controller.friction[1]", ">= 0"),
-    ("osc_avoidance_gain", {**BASE, "controller": {"type": "operational_space_control", "x_d": [0, 0.5], "K": 15,
-                                                   "D": 4, "D_null": 5, "k_s": 0.01}},
-     "controller.k_s", "unknown key"),
+    (
+        "osc_negative_friction",
+        {
+            **BASE,
+            "controller": {
+                "type": "operational_space_control",
+                "x_d": [0, 0.5],
+                "K": 15,
+                "D": 4,
+                "D_null": 5,
+                "friction": [1, -1, 1],
+            },
+        },
+        "controller.friction[1]",
+        ">= 0",
+    ),
+    (
+        "osc_avoidance_gain",
+        {
+            **BASE,
+            "controller": {
+                "type": "operational_space_control",
+                "x_d": [0, 0.5],
+                "K": 15,
+                "D": 4,
+                "D_null": 5,
+                "k_s": 0.01,
+            },
+        },
+        "controller.k_s",
+        "unknown key",
+    ),
 ]
 
 
 @pytest.mark.parametrize("case_id, data, field, problem", MALFORMED, ids=[m[0] for m in MALFORMED])
 def test_malformed_scenario_is_one_line_naming_file_and_field(tmp_path, case_id, data, field, problem):
-    path = SCENARIOS / f"{case_id}.yaml"           # resolved there, never written
+    path = SCENARIOS / f"{case_id}.yaml"  # resolved there, never written
     with pytest.raises(ScenarioError) as err:
         parse_scenario(data, path)
     message = str(err.value)
@@ -114,8 +181,10 @@ def test_robot_file_error_is_reported_through_the_scenario(tmp_path):
 
 def test_malformed_scenario_on_the_command_line_writes_nothing(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(yaml.safe_dump({**_with(["duration"], -1.0), "robot": str(SCENARIOS / "../../robots/planar3.yaml")}),
-                   encoding="utf-8")
+    bad.write_text(
+        yaml.safe_dump({**_with(["duration"], -1.0), "robot": str(SCENARIOS / "../../robots/planar3.yaml")}),
+        encoding="utf-8",
+    )
     out = tmp_path / "out"
     status = main(["run", str(bad), "--out", str(out)])
     err = capsys.readouterr().err.strip()
@@ -125,8 +194,10 @@ def test_malformed_scenario_on_the_command_line_writes_nothing(tmp_path, capsys)
 
 
 def test_free_fall_scenario_needs_only_robot_duration_dt_q0_deg():
-    sc = parse_scenario({"robot": "../../robots/planar3.yaml", "duration": 2.0, "dt": 0.001,
-                         "q0_deg": [-60, -30, 20]}, SCENARIOS / "minimal.yaml")
+    sc = parse_scenario(
+        {"robot": "../../robots/planar3.yaml", "duration": 2.0, "dt": 0.001, "q0_deg": [-60, -30, 20]},
+        SCENARIOS / "minimal.yaml",
+    )
     assert sc.controller.type == "none" and sc.wall is None and sc.noise is None and sc.observer_gain is None
     assert np.allclose(sc.q0, np.radians([-60, -30, 20]), rtol=0, atol=1e-15), sc.q0
     assert np.array_equal(sc.joint_damping, [1.0, 1.0, 1.0]), f"robot file's damping expected, got {sc.joint_damping}"
@@ -134,8 +205,10 @@ def test_free_fall_scenario_needs_only_robot_duration_dt_q0_deg():
 
 
 def test_joint_damping_override_replaces_the_robot_files_friction():
-    sc = parse_scenario({"robot": "../../robots/planar3.yaml", "duration": 1.0, "q0_deg": [0, 0, 0],
-                         "joint_damping": [0.0, 0.5, 2.0]}, SCENARIOS / "override.yaml")
+    sc = parse_scenario(
+        {"robot": "../../robots/planar3.yaml", "duration": 1.0, "q0_deg": [0, 0, 0], "joint_damping": [0.0, 0.5, 2.0]},
+        SCENARIOS / "override.yaml",
+    )
     assert np.array_equal(sc.joint_damping, [0.0, 0.5, 2.0]), sc.joint_damping
 
 
@@ -144,6 +217,7 @@ def test_gain_forms_scalar_diagonal_and_full_matrix():
         data = copy.deepcopy(BASE)
         data["controller"]["K"] = value
         return parse_scenario(data, SCENARIOS / "gains.yaml").controller.K
+
     assert np.array_equal(gain(40), 40 * np.eye(2))
     assert np.array_equal(gain([40, 20]), np.diag([40.0, 20.0]))
     assert np.array_equal(gain([[40, 1], [1, 20]]), np.array([[40.0, 1.0], [1.0, 20.0]]))
@@ -166,13 +240,17 @@ def test_scenarios_hold_the_reports_numbers():
     assert t10["controller"]["x_d"] == [-0.5, 0.5] and t10["q0_deg"] == [90, -45, 35]
     t11 = scenario_data("task11_observer_noise")["noise"]
     assert (t11["seed"], t11["q"]["power"], t11["dq"]["power"], t11["q"]["sample_time"]) == (23341, 1e-4, 1e-7, 0.1)
-    assert sorted(scenario_data(f"task12_observer_gain_{k}")["observer"]["K_I"] for k in ("0_05", "0_2", "1")) == \
-        [0.05, 0.2, 1]
+    assert sorted(scenario_data(f"task12_observer_gain_{k}")["observer"]["K_I"] for k in ("0_05", "0_2", "1")) == [
+        0.05,
+        0.2,
+        1,
+    ]
     t16 = scenario_data("task16_with_nullspace_damping")["controller"]
     assert (t16["q_d_deg"], t16["K"], t16["D"], t16["D_null"]) == ([-120, 45, -110], 15, 4, 5)
-    gains5 = sorted((scenario_data(f"task05_pd_{k}")["controller"]["K_p"],
-                     scenario_data(f"task05_pd_{k}")["controller"]["K_d"])
-                    for k in ("underdamped", "overdamped", "well_damped"))
+    gains5 = sorted(
+        (scenario_data(f"task05_pd_{k}")["controller"]["K_p"], scenario_data(f"task05_pd_{k}")["controller"]["K_d"])
+        for k in ("underdamped", "overdamped", "well_damped")
+    )
     assert gains5 == [(50, 180), (100, 5), (150, 100)], gains5
     assert Path(SCENARIOS / "task08_impedance_unreachable.yaml").exists()
 
@@ -187,8 +265,11 @@ def test_cartesian_laws_default_eps_and_lam_to_the_generated_functions_defaults(
 
     arm = numpy_module()
     for law in ("complete_control", "complete_control_static", "complete_control_report", "operational_space_control"):
-        want = {name: p.default for name, p in inspect.signature(getattr(arm, law)).parameters.items()
-                if name in ("eps", "lam")}
+        want = {
+            name: p.default
+            for name, p in inspect.signature(getattr(arm, law)).parameters.items()
+            if name in ("eps", "lam")
+        }
         data = {**BASE, "controller": {"type": law, "x_d": [-0.5, 0.5], "K": 40, "D": 50, "D_null": 5}}
         c = parse_scenario(copy.deepcopy(data), SCENARIOS / "defaults.yaml").controller
         assert want["lam"] > 0 and c.lam == want["lam"], (law, c.lam, want)

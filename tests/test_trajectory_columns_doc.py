@@ -5,14 +5,15 @@ Two 3 s runs of Task 11's setup (impedance into the wall, here tilted so that Fx
 noise and wall, and with all three removed. Each run is written with write_csv and read back, so
 the table is checked against the file a user gets, not against the in-memory arrays.
 """
+
 from __future__ import annotations
 
 import re
 
 import numpy as np
 import pytest
-
 import sim_helpers as sh
+
 from sim.trajectory import read_csv, write_csv
 
 README = sh.ROOT / "sim" / "README.md"
@@ -26,8 +27,7 @@ def documented() -> list[tuple[str, str]]:
     """(CSV column, last cell) per documented column, `name1`..`namen` expanded for n = 3."""
     text = README.read_text(encoding="utf-8")
     assert SECTION in text, f"{README}: no section {SECTION!r}"
-    rows = [line for line in text.split(SECTION, 1)[1].split("\n## ", 1)[0].splitlines()
-            if line.startswith("| `")]
+    rows = [line for line in text.split(SECTION, 1)[1].split("\n## ", 1)[0].splitlines() if line.startswith("| `")]
     out = []
     for row in rows:
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", row)[1:-1]]
@@ -56,7 +56,8 @@ def test_documented_columns_are_the_csv_header_in_order(runs):
     """Fails when a column is added, removed, renamed or moved in the CSV but not in sim/README.md."""
     full, _ = runs
     assert [name for name, _ in documented()] == list(full), (
-        f"sim/README.md documents {[n for n, _ in documented()]}, the CSV holds {list(full)}")
+        f"sim/README.md documents {[n for n, _ in documented()]}, the CSV holds {list(full)}"
+    )
 
 
 def test_columns_documented_as_zero_are_zero_only_without_their_source(runs):
@@ -69,7 +70,7 @@ def test_columns_documented_as_zero_are_zero_only_without_their_source(runs):
             assert np.all(bare[name] == 0), f"{name}: documented '{claim}', max |value| {np.max(np.abs(bare[name]))}"
             assert np.any(full[name] != 0), f"{name}: all zero even with observer, noise and wall"
         elif claim in SAME:
-            state = SAME[claim] + name[len(SAME[claim]) + len("_meas"):]
+            state = SAME[claim] + name[len(SAME[claim]) + len("_meas") :]
             assert np.array_equal(bare[name], bare[state]), f"{name}: documented '{claim}' but differs from {state}"
             assert not np.array_equal(full[name], full[state]), f"{name}: equals {state} even with noise"
         else:

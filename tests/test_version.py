@@ -1,5 +1,6 @@
 """The package version is written once (armgen.__version__): pyproject.toml takes it from there,
 and CHANGELOG.md's newest release is that version."""
+
 from __future__ import annotations
 
 import re
@@ -24,7 +25,8 @@ def test_changelog_newest_release_is_the_package_version():
     version, date = released[0]
     assert date, f"CHANGELOG.md: release [{version}] has no date"
     assert version == armgen.__version__, (
-        f"CHANGELOG.md's newest release is {version}, armgen.__version__ is {armgen.__version__}")
+        f"CHANGELOG.md's newest release is {version}, armgen.__version__ is {armgen.__version__}"
+    )
 
 
 def test_pyproject_reads_the_version_from_armgen():
@@ -34,5 +36,5 @@ def test_pyproject_reads_the_version_from_armgen():
     assert "version" not in project["project"], "pyproject.toml sets a version of its own"
     assert "version" in project["project"].get("dynamic", [])
     attr = project["tool"]["setuptools"]["dynamic"]["version"]["attr"]
-    expand = pytest.importorskip("setuptools.config.expand")    # what pip install . runs for attr:
+    expand = pytest.importorskip("setuptools.config.expand")  # what pip install . runs for attr:
     assert expand.read_attr(attr, root_dir=str(ROOT)) == armgen.__version__

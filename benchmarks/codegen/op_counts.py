@@ -9,6 +9,7 @@ precomputed) are listed too.
 
     .venv/bin/python benchmarks/codegen/op_counts.py [robot file]
 """
+
 from __future__ import annotations
 
 import re
@@ -52,9 +53,22 @@ def compiled_ops(source: Path, function: str, fold: bool = True) -> tuple[int, i
     with tempfile.TemporaryDirectory() as tmp:
         dump = Path(tmp) / "dump.txt"
         flags = ["-DARM3_FOLD_PARAMS"] if fold else []
-        subprocess.run(["gcc", "-std=c99", "-O2", "-fno-tree-vectorize", *flags,
-                        f"-fdump-tree-optimized={dump}", f"-I{source.parent}", "-c", str(source),
-                        "-o", str(Path(tmp) / "out.o")], check=True)
+        subprocess.run(
+            [
+                "gcc",
+                "-std=c99",
+                "-O2",
+                "-fno-tree-vectorize",
+                *flags,
+                f"-fdump-tree-optimized={dump}",
+                f"-I{source.parent}",
+                "-c",
+                str(source),
+                "-o",
+                str(Path(tmp) / "out.o"),
+            ],
+            check=True,
+        )
         lines = dump.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith(f";; Function {function} "))
     end = next(i for i in range(start, len(lines)) if lines[i] == "}")
@@ -80,36 +94,54 @@ def main(robot_file: str) -> None:
     module = build_spec(derive_model(robot.dof), robot)
     params = set(module.param_values)
     print(f"robot {robot.name} ({robot.dof} links): ops (calls) after CSE; 'kept' is what generated/ contains")
-    print(f"{'function':30s} {'params kept':>12s} {'direct':>9s} {'joint':>9s} {'param-only':>10s} | "
-          f"{'folded kept':>12s} {'direct':>9s} {'joint':>9s}")
+    print(
+        f"{'function':30s} {'params kept':>12s} {'direct':>9s} {'joint':>9s} {'param-only':>10s} | "
+        f"{'folded kept':>12s} {'direct':>9s} {'joint':>9s}"
+    )
     for fn in module.functions:
         cells = []
         for fold in (False, True):
             kept = lower(fn, module, fold=fold)
             direct = lower(fn, module, fold=fold, trig="direct")
             joint = lower(fn, module, fold=fold, trig="joint")
-            cells += [f"{kept.ops}({kept.calls}) {kept.trig[0]}", f"{direct.ops}({direct.calls})", f"{joint.ops}({joint.calls})"]
+            cells += [
+                f"{kept.ops}({kept.calls}) {kept.trig[0]}",
+                f"{direct.ops}({direct.calls})",
+                f"{joint.ops}({joint.calls})",
+            ]
             if not fold:
                 cells.append(str(parameter_only_ops(kept, params)))
-        print(f"{fn.name:30s} {cells[0]:>12s} {cells[1]:>9s} {cells[2]:>9s} {cells[3]:>10s} | "
-              f"{cells[4]:>12s} {cells[5]:>9s} {cells[6]:>9s}")
+        print(
+            f"{fn.name:30s} {cells[0]:>12s} {cells[1]:>9s} {cells[2]:>9s} {cells[3]:>10s} | "
+            f"{cells[4]:>12s} {cells[5]:>9s} {cells[6]:>9s}"
+        )
     fn = next(f for f in module.functions if f.name == "mass_coriolis_gravity")
     direct = lower(fn, module, fold=True, trig="direct")
     kept = lower(fn, module, fold=True)
-    print(f"\nM + C dq + g (mass_coriolis_gravity), folded: {direct.ops} ops with direct trig ({direct.calls} sin/cos "
-          f"arguments), {kept.ops} ops as emitted ({kept.trig} trig, {kept.calls} arguments); target <= 60")
-    print(f"  counting each literal once, as the C source prints it: {kept.printed_ops} ops as emitted "
-          f"({direct.printed_ops} with direct trig)")
+    print(
+        f"\nM + C dq + g (mass_coriolis_gravity), folded: {direct.ops} ops with direct trig ({direct.calls} sin/cos "
+        f"arguments), {kept.ops} ops as emitted ({kept.trig} trig, {kept.calls} arguments); target <= 60"
+    )
+    print(
+        f"  counting each literal once, as the C source prints it: {kept.printed_ops} ops as emitted "
+        f"({direct.printed_ops} with direct trig)"
+    )
     source = ROOT / "generated" / "c" / f"{robot.name}.c"
     if robot.name == "arm3" and source.exists():
         arith, calls = compiled_ops(source, "arm3_mass_coriolis_gravity")
-        print(f"  compiled (gcc -O2 GIMPLE of generated/c/arm3.c, ARM3_FOLD_PARAMS): {arith} arithmetic operations "
-              f"+ {calls} math calls = {arith + calls}")
+        print(
+            f"  compiled (gcc -O2 GIMPLE of generated/c/arm3.c, ARM3_FOLD_PARAMS): {arith} arithmetic operations "
+            f"+ {calls} math calls = {arith + calls}"
+        )
     exact, floated = simplify_cse_reference(module, fn)
-    print(f"  the issue's 'SymPy simplify + CSE' pipeline on the same expressions, measured here: {exact} count_ops "
-          f"({floated} with float literals)")
-    print("references from the issue: SymPy simplify + CSE 67, sympy.physics.mechanics 102 (M and forcing), "
-          "SymForce default 253")
+    print(
+        f"  the issue's 'SymPy simplify + CSE' pipeline on the same expressions, measured here: {exact} count_ops "
+        f"({floated} with float literals)"
+    )
+    print(
+        "references from the issue: SymPy simplify + CSE 67, sympy.physics.mechanics 102 (M and forcing), "
+        "SymForce default 253"
+    )
 
 
 if __name__ == "__main__":

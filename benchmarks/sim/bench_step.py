@@ -14,6 +14,7 @@ RK4, same dt and joint damping, passive (no controller, no observer).
 Both write their states into arrays touched beforehand, so first-touch page
 faults are in neither number. Prints medians and ratios; asserts nothing.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,7 +27,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))          # the MuJoCo oracle lives with the tests
+sys.path.insert(0, str(ROOT / "tests"))  # the MuJoCo oracle lives with the tests
 
 import mujoco  # noqa: E402
 import yaml  # noqa: E402
@@ -84,7 +85,7 @@ def _mujoco(steps: int):
 def mujoco_rollout(steps: int, repeats: int) -> list[float]:
     model, data, state0 = _mujoco(steps)
     states = np.zeros((1, steps, state0.size))
-    sensors = np.zeros((1, steps, max(model.nsensordata, 1)))[:, :, :model.nsensordata]
+    sensors = np.zeros((1, steps, max(model.nsensordata, 1)))[:, :, : model.nsensordata]
     out = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -111,13 +112,18 @@ def main() -> int:
     print(f"{args.steps} steps of 1 ms, median of {args.repeats} runs, per step:")
     for label, times in rows.items():
         print(f"  C loop, {label:<48s} {statistics.median(times) * 1e9:8.0f} ns  (min {min(times) * 1e9:.0f})")
-    print(f"  {'MuJoCo rollout, RK4 mj_step (passive arm)':<56s} {statistics.median(mj) * 1e9:8.0f} ns  "
-          f"(min {min(mj) * 1e9:.0f})")
-    print(f"  {'MuJoCo mj_step from a Python loop (reference only)':<56s} "
-          f"{mujoco_python_loop(min(args.steps, 20_000)) * 1e9:8.0f} ns")
+    print(
+        f"  {'MuJoCo rollout, RK4 mj_step (passive arm)':<56s} {statistics.median(mj) * 1e9:8.0f} ns  "
+        f"(min {min(mj) * 1e9:.0f})"
+    )
+    print(
+        f"  {'MuJoCo mj_step from a Python loop (reference only)':<56s} "
+        f"{mujoco_python_loop(min(args.steps, 20_000)) * 1e9:8.0f} ns"
+    )
     for label, times in rows.items():
-        print(f"ratio MuJoCo / C loop [{label}]: {statistics.median(mj) / statistics.median(times):.1f}x "
-              "(target >= 20x)")
+        print(
+            f"ratio MuJoCo / C loop [{label}]: {statistics.median(mj) / statistics.median(times):.1f}x (target >= 20x)"
+        )
     return 0
 
 

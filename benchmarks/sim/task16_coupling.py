@@ -21,6 +21,7 @@ Laws (tau_0 = -N D_null dq, N the dynamically consistent projector):
 Prints, per law and step, the largest TCP distance between the runs with and
 without D_null (and when), the final TCP error and when the self-motion settles.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,7 +51,7 @@ def target(law: str, t: float) -> np.ndarray:
     if law != "report-slow":
         return X_D
     s = min(t / SLOW_MOVE_S, 1.0)
-    return X0 + (X_D - X0) * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+    return X0 + (X_D - X0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
 
 
 # lam = 0 (the scenario's exact projector) warns on every call; Task 16 stays away from singularities.
@@ -106,21 +107,31 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--laws", nargs="+", default=["report", "report-slow", "inertia", "decoupled", "no-friction"])
     ap.add_argument("--dt", nargs="+", type=float, default=[1e-3])
-    ap.add_argument("--decoupled-dt", nargs="+", type=float, default=[1e-3, 5e-4, 2.5e-4],
-                    help="steps for the decoupled law (its residual is the torque hold's O(dt))")
+    ap.add_argument(
+        "--decoupled-dt",
+        nargs="+",
+        type=float,
+        default=[1e-3, 5e-4, 2.5e-4],
+        help="steps for the decoupled law (its residual is the torque hold's O(dt))",
+    )
     args = ap.parse_args()
-    print(f"{'law':12} {'dt (ms)':>8} {'max TCP diff (mm)':>18} {'at t (s)':>9} {'final err (mm)':>15} "
-          f"{'settle w/o, with (s)':>21} {'run (s)':>8}")
+    print(
+        f"{'law':12} {'dt (ms)':>8} {'max TCP diff (mm)':>18} {'at t (s)':>9} {'final err (mm)':>15} "
+        f"{'settle w/o, with (s)':>21} {'run (s)':>8}"
+    )
     for law in args.laws:
-        for dt in (args.decoupled_dt if law == "decoupled" else args.dt):
+        for dt in args.decoupled_dt if law == "decoupled" else args.dt:
             t0 = time.perf_counter()
             tcp0, s0 = simulate(law, np.zeros((3, 3)), dt)
             tcp1, s1 = simulate(law, D_NULL, dt)
             diff = np.linalg.norm(tcp1 - tcp0, axis=1)
             final = np.linalg.norm(tcp1[-1] - X_D)
-            print(f"{law:12} {dt * 1e3:8.3g} {diff.max() * 1e3:18.3f} {diff.argmax() * 1e-3:9.3f} "
-                  f"{final * 1e3:15.4f} {settle_time(s0):10.3f}, {settle_time(s1):7.3f} "
-                  f"{time.perf_counter() - t0:8.1f}", flush=True)
+            print(
+                f"{law:12} {dt * 1e3:8.3g} {diff.max() * 1e3:18.3f} {diff.argmax() * 1e-3:9.3f} "
+                f"{final * 1e3:15.4f} {settle_time(s0):10.3f}, {settle_time(s1):7.3f} "
+                f"{time.perf_counter() - t0:8.1f}",
+                flush=True,
+            )
     return 0
 
 

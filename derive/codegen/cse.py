@@ -5,11 +5,12 @@ share temporaries (M's symmetric halves, the trig terms of M, C dq and g).
 Temporaries are named _tmp0, _tmp1, ... in the order CSE emits them, which
 depends only on the expression trees (never on hash order).
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Sequence
 
 import sympy as sp
 
@@ -19,18 +20,18 @@ from .spec import FunctionSpec, ModuleSpec
 from .structure import restructure
 from .trig import joint_trig, libm_calls
 
-
-LIBM_CALL_COST = 10     # one sin/cos/sincos call, in arithmetic operations (a low estimate)
+LIBM_CALL_COST = 10  # one sin/cos/sincos call, in arithmetic operations (a low estimate)
 
 
 @dataclass(frozen=True)
 class Lowered:
     """A function after CSE: temporaries in evaluation order, then outputs."""
+
     temps: tuple[tuple[sp.Symbol, sp.Expr], ...]
-    outputs: tuple[tuple[sp.Expr, ...], ...]        # one tuple per output Arg, row-major
-    ops: int                                         # sympy count_ops over temps + outputs
-    calls: int = 0                                   # libm trig calls (sin and cos of one argument: one)
-    trig: str = "direct"                             # direct sin/cos of sums, or "joint" (per-joint sincos)
+    outputs: tuple[tuple[sp.Expr, ...], ...]  # one tuple per output Arg, row-major
+    ops: int  # sympy count_ops over temps + outputs
+    calls: int = 0  # libm trig calls (sin and cos of one argument: one)
+    trig: str = "direct"  # direct sin/cos of sums, or "joint" (per-joint sincos)
 
     def symbols_used(self) -> set[sp.Symbol]:
         """Every symbol the lowered body reads (inputs and parameters it needs)."""
@@ -71,6 +72,7 @@ def count_printed_ops(temps, outputs) -> int:
 
     def as_literal(node):
         return sp.Float(node, 17) if node.is_Rational and not node.is_Integer else node
+
     floated = [(sym, rebuild(v, as_literal, cache)) for sym, v in temps]
     return count_ops(floated, [tuple(rebuild(sp.sympify(x), as_literal, cache) for x in out) for out in outputs])
 
@@ -86,8 +88,8 @@ def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = 
     definitions = list(definitions)
     flat = [expr for _, expr in definitions] + [x for out in outputs for x in out]
     temps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_cse", cls=sp.Dummy, real=True), order="none")
-    bound = list(temps) + [(sym, red) for (sym, _), red in zip(definitions, reduced[:len(definitions)])]
-    reduced = reduced[len(definitions):]
+    bound = list(temps) + [(sym, red) for (sym, _), red in zip(definitions, reduced[: len(definitions)])]
+    reduced = reduced[len(definitions) :]
     factored = CommonFactors()
     bound = [(sym, factored(expr)) for sym, expr in bound]
     reduced = [factored(sp.sympify(x)) for x in reduced]
@@ -97,7 +99,7 @@ def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = 
     temps = tuple((names[sym], expr.xreplace(names)) for sym, expr in ordered)
     grouped, i = [], 0
     for out in outputs:
-        grouped.append(tuple(sp.sympify(x).xreplace(names) for x in reduced[i:i + len(out)]))
+        grouped.append(tuple(sp.sympify(x).xreplace(names) for x in reduced[i : i + len(out)]))
         i += len(out)
     calls = libm_calls([e for _, e in temps] + [x for out in grouped for x in out])
     return Lowered(temps, tuple(grouped), count_ops(temps, grouped), calls, trig)
@@ -161,6 +163,7 @@ def _dependency_order(bound: list) -> list:
         for d in sorted(deps[sym], key=index.get):
             visit(d)
         out.append((sym, dict(bound)[sym]))
+
     for sym, _ in bound:
         visit(sym)
     return out
@@ -173,16 +176,20 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False, trig: str | 
     (ties: direct)."""
     values_of = module.param_values
     params = set(values_of)
-    fold_cache, guard_cache = {}, {}       # shared across entries: they share subtrees
+    fold_cache: dict = {}  # shared across entries: they share subtrees
+    guard_cache: dict = {}
     outputs = []
     for out in fn.outputs:
+
         def folded(exprs):
             exprs = tuple(sp.sympify(v) for v in exprs)
             if not fold:
                 return exprs
             return tuple(rebuild(v, lambda node: values_of.get(node, node), fold_cache) for v in exprs)
-        values = restructure(out.structure, folded(out.values), module.dq, params,
-                             tuple(folded(part) for part in out.system))
+
+        values = restructure(
+            out.structure, folded(out.values), module.dq, params, tuple(folded(part) for part in out.system)
+        )
         outputs.append(tuple(guard_piecewise(v, guard_cache) for v in values))
     if trig == "direct":
         return joint_cse(outputs)

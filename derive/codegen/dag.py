@@ -5,9 +5,10 @@ heavily; SymPy's replace/xreplace walk them as trees, which is exponential
 in the nesting (minutes for four links). Visiting each distinct node once
 keeps the rewrites linear in the number of distinct subexpressions.
 """
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import sympy as sp
 

@@ -1,4 +1,5 @@
 """The whole emission stage: robot -> model -> spec -> CSE -> printers -> files."""
+
 from __future__ import annotations
 
 import time
@@ -30,6 +31,7 @@ def output_folder(robot: Robot, out, force: bool = False) -> OutputFolder:
 def generate(robot: Robot, out: Path | OutputFolder, log=None, force: bool = False) -> ModuleSpec:
     """Write every target for ``robot`` into ``out`` in one transaction. A path is opened (and
     refused, if it must be) before the derivation starts."""
+
     def stage(name, t0):
         if log:
             log(name, time.perf_counter() - t0)
@@ -47,10 +49,12 @@ def generate(robot: Robot, out: Path | OutputFolder, log=None, force: bool = Fal
     env = render.environment()
     # The bindings declare the C target's structs and prototypes: its context, computed once, feeds both.
     c_context = c_target.context(module, lowered)
-    contexts = ((c_target, c_context),
-                (python_target, python_target.context(module, lowered, c_context)),
-                (casadi_target, casadi_target.context(module, lowered)),
-                (api_target, api_target.context(module, c_context)))
+    contexts = (
+        (c_target, c_context),
+        (python_target, python_target.context(module, lowered, c_context)),
+        (casadi_target, casadi_target.context(module, lowered)),
+        (api_target, api_target.context(module, c_context)),
+    )
     with folder.transaction() as staged:
         for target, ctx in contexts:
             for template, name in target.TEMPLATES:

@@ -17,6 +17,7 @@ NaN operand prevents. The default branch reuses the last condition's
 difference lhs - rhs as one factor (the guard this replaces, so its outputs
 are unchanged wherever that difference overflows).
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -31,6 +32,7 @@ _NAN_FALSE = ("<", "<=", ">", ">=", "==")
 class zero_unless_nan(sp.Function):
     """0 * x1 * x2 * ..., kept unevaluated so SymPy does not fold it to 0;
     printed left to right with the 0 first (each product stays +-0 or NaN)."""
+
     is_real = True
 
 

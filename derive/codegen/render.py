@@ -3,6 +3,7 @@
 The files go to disk through armgen.output (a staged, all-or-nothing
 transaction that touches only the files the robot's manifest names).
 """
+
 from __future__ import annotations
 
 import jinja2

@@ -3,7 +3,7 @@
 A caller that already holds sin(q_i) and cos(q_i) - a simulator that
 propagates them through its RK4 stages, firmware with a hardware or table
 sincos - should not pay for libm again in every call. For the functions
-listed in SINCOS_FUNCTIONS the C target also emits ``<name>_sc``: the same
+named by sincos_names the C target also emits ``<name>_sc``: the same
 arguments behind two leading arrays sin_q[n], cos_q[n], and a body that is
 the joint-trig lowering of the function (every trig term a polynomial in the
 per-joint sines and cosines, cse.lower(..., trig="joint")) with sin(q_i) and
@@ -14,6 +14,7 @@ The inputs are trusted: sin_q[i] and cos_q[i] must be the sine and cosine of
 q[i] to rounding (nothing checks sin^2 + cos^2 = 1). A NaN or Inf angle gives
 NaN sines, so NaN still reaches the outputs.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -25,29 +26,44 @@ from .dag import rebuild
 from .spec import Arg, FunctionSpec, ModuleSpec
 from .trig import libm_calls
 
-# The functions the closed-loop simulator calls every step or RK4 stage, and the
-# model terms a caller evaluates several of at one state (M, C, g, J: one
-# sincos per joint for all of them).
-SINCOS_FUNCTIONS = (
-    "fk", "jacobian", "fk_jacobian", "forward_dynamics",
-    "mass_matrix", "coriolis_matrix", "coriolis_torque", "gravity_torque", "mass_coriolis_gravity", "momentum",
-    "gravity_compensation", "joint_pd", "joint_pd_uncompensated", "cartesian_impedance",
-    "complete_control", "complete_control_static", "complete_control_report", "operational_space_control",
-    "observer_init", "observer_step",
+# The model terms the closed-loop simulator calls every step or RK4 stage, and
+# those a caller evaluates several of at one state (M, C, g, J: one sincos per
+# joint for all of them). Every controller and the observer's functions get an
+# _sc entry too (they run every control step), taken from the spec: a
+# controller added there gets one without an edit here.
+MODEL_TERMS = (
+    "fk",
+    "jacobian",
+    "fk_jacobian",
+    "forward_dynamics",
+    "mass_matrix",
+    "coriolis_matrix",
+    "coriolis_torque",
+    "gravity_torque",
+    "mass_coriolis_gravity",
+    "momentum",
 )
 SUFFIX = "_sc"
-TRIG_FORM = "inputs"        # Lowered.trig of a variant: sin/cos of the joints come from the arguments
+TRIG_FORM = "inputs"  # Lowered.trig of a variant: sin/cos of the joints come from the arguments
 
 
 def sincos_args(fn: FunctionSpec) -> tuple[Arg, Arg]:
     q = tuple(fn.input("q").values)
     n = len(q)
-    sin_q = Arg("sin_q", (n,), "sin(q_i), as computed by the caller (must be sin of q to rounding)",
-                tuple(f"sin q{i + 1}" for i in range(n)),
-                tuple(sp.Symbol(f"sin_{s.name}", real=True) for s in q))
-    cos_q = Arg("cos_q", (n,), "cos(q_i), as computed by the caller (must be cos of q to rounding)",
-                tuple(f"cos q{i + 1}" for i in range(n)),
-                tuple(sp.Symbol(f"cos_{s.name}", real=True) for s in q))
+    sin_q = Arg(
+        "sin_q",
+        (n,),
+        "sin(q_i), as computed by the caller (must be sin of q to rounding)",
+        tuple(f"sin q{i + 1}" for i in range(n)),
+        tuple(sp.Symbol(f"sin_{s.name}", real=True) for s in q),
+    )
+    cos_q = Arg(
+        "cos_q",
+        (n,),
+        "cos(q_i), as computed by the caller (must be cos of q to rounding)",
+        tuple(f"cos q{i + 1}" for i in range(n)),
+        tuple(sp.Symbol(f"cos_{s.name}", real=True) for s in q),
+    )
     return sin_q, cos_q
 
 
@@ -58,10 +74,18 @@ def sincos_variant(module: ModuleSpec, fn: FunctionSpec) -> FunctionSpec:
     return replace(fn, name=fn.name + SUFFIX, doc=doc, inputs=(sin_q, cos_q) + fn.inputs)
 
 
+def sincos_names(module: ModuleSpec) -> tuple[str, ...]:
+    """The functions with an _sc entry: the model terms this robot has, then its controllers and the
+    observer's functions in spec order."""
+    present = {fn.name for fn in module.functions}
+    rest = [fn.name for fn in module.functions if fn.controller] + [fn.name for fn in module.functions if fn.uses_state]
+    return tuple(name for name in MODEL_TERMS if name in present) + tuple(rest)
+
+
 def sincos_functions(module: ModuleSpec) -> list[tuple[FunctionSpec, FunctionSpec]]:
-    """(original, variant) for every listed function this robot has."""
+    """(original, variant) for every function with an _sc entry."""
     by_name = {fn.name: fn for fn in module.functions}
-    return [(by_name[name], sincos_variant(module, by_name[name])) for name in SINCOS_FUNCTIONS if name in by_name]
+    return [(by_name[name], sincos_variant(module, by_name[name])) for name in sincos_names(module)]
 
 
 def substitute_joint_trig(lowered: Lowered, joints, sines, cosines) -> Lowered:
@@ -81,7 +105,8 @@ def substitute_joint_trig(lowered: Lowered, joints, sines, cosines) -> Lowered:
     def swap(expr):
         return rebuild(sp.sympify(expr), lambda node: table.get(node, node), cache)
 
-    alias, kept = {}, []
+    alias: dict[sp.Symbol, sp.Expr] = {}
+    kept = []
     for sym, expr in lowered.temps:
         new = swap(expr)
         if new.is_Symbol:
@@ -96,8 +121,9 @@ def substitute_joint_trig(lowered: Lowered, joints, sines, cosines) -> Lowered:
     return Lowered(temps, outputs, count_ops(temps, outputs), calls, TRIG_FORM)
 
 
-def lower_sincos(module: ModuleSpec, fn: FunctionSpec, variant: FunctionSpec, fold: bool,
-                 joint_lowered: Lowered | None = None) -> Lowered:
+def lower_sincos(
+    module: ModuleSpec, fn: FunctionSpec, variant: FunctionSpec, fold: bool, joint_lowered: Lowered | None = None
+) -> Lowered:
     """The variant's body: fn lowered in the joint trig form (or the given
     lowering when it already is), joint sines and cosines substituted."""
     if joint_lowered is None or joint_lowered.trig != "joint":

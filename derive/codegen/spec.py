@@ -5,12 +5,14 @@ list, so names, argument order and shapes agree everywhere. Argument order:
 state (q, dq, tau, ...), then targets and gains, then (in the targets) the
 robot parameters, then outputs. Entries are row-major.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import sympy as sp
+
+from armgen.paths import source_relative
 
 from ..model import Model
 from ..robot import Robot
@@ -21,15 +23,16 @@ from .structure import FORCE, INERTIA, SOLVE
 @dataclass(frozen=True)
 class Arg:
     """One input or output array (or scalar) of an emitted function."""
+
     name: str
-    shape: tuple[int, ...]          # () scalar, (n,) vector, (rows, cols) matrix
-    doc: str                        # what it holds, with units
-    labels: tuple[str, ...]         # meaning of each row-major entry
+    shape: tuple[int, ...]  # () scalar, (n,) vector, (rows, cols) matrix
+    doc: str  # what it holds, with units
+    labels: tuple[str, ...]  # meaning of each row-major entry
     # inputs: the symbols; outputs: the expressions. Kept out of repr: printing
     # the expression trees takes minutes (e.g. in a failing test's traceback).
     values: tuple[sp.Expr, ...] = field(repr=False)
-    in_state: bool = False          # held in the caller-owned observer state
-    structure: str | None = None    # outputs: chain rewrite before CSE (structure.FORCE / INERTIA / SOLVE)
+    in_state: bool = False  # held in the caller-owned observer state
+    structure: str | None = None  # outputs: chain rewrite before CSE (structure.FORCE / INERTIA / SOLVE)
     system: tuple = field(default=(), repr=False)  # SOLVE outputs: (A entries, b entries), values = A^-1 b
 
     @property
@@ -47,9 +50,10 @@ class Arg:
 @dataclass(frozen=True)
 class Regulariser:
     """A scalar input that keeps a division finite; Python defaults it."""
+
     arg: str
     default: float
-    how: str                        # one line: what it regularises and why it is finite
+    how: str  # one line: what it regularises and why it is finite
 
 
 @dataclass(frozen=True)
@@ -59,7 +63,7 @@ class FunctionSpec:
     inputs: tuple[Arg, ...]
     outputs: tuple[Arg, ...]
     regularisers: tuple[Regulariser, ...] = ()
-    uses_state: bool = False        # takes / updates the observer state struct
+    uses_state: bool = False  # takes / updates the observer state struct
     # A joint-torque law a simulator or firmware can run as its controller (the
     # manifest's controller table lists these in spec order, codes from 1).
     controller: bool = False
@@ -74,27 +78,31 @@ class FunctionSpec:
 @dataclass(frozen=True)
 class ParamField:
     """One robot parameter: its symbol, struct field and index, exact value."""
+
     symbol: sp.Symbol
-    group: str                      # length, mass, com, inertia, gravity
-    index: int | None               # link index, None for gravity
+    group: str  # length, mass, com, inertia, gravity
+    index: int | None  # link index, None for gravity
     value: sp.Rational
 
 
 @dataclass(frozen=True)
 class ModuleSpec:
     """Everything one robot's generated code contains."""
-    robot: str                      # C identifier from the robot file
-    source: str                     # robot file path as given
+
+    robot: str  # C identifier from the robot file
+    source: str  # robot file path as given
     n: int
     params: tuple[ParamField, ...]
     functions: tuple[FunctionSpec, ...]
-    dq: tuple[sp.Symbol, ...]       # joint-rate symbols (for the chain rewrite)
-    param_groups: tuple[tuple[str, str], ...] = field(default=(
-        ("length", "link lengths l_i (m)"),
-        ("mass", "link masses m_i (kg)"),
-        ("com", "joint-to-centre-of-mass distances r_i (m)"),
-        ("inertia", "link inertias about the centre of mass I_i (kg m^2)"),
-    ))
+    dq: tuple[sp.Symbol, ...]  # joint-rate symbols (for the chain rewrite)
+    param_groups: tuple[tuple[str, str], ...] = field(
+        default=(
+            ("length", "link lengths l_i (m)"),
+            ("mass", "link masses m_i (kg)"),
+            ("com", "joint-to-centre-of-mass distances r_i (m)"),
+            ("inertia", "link inertias about the centre of mass I_i (kg m^2)"),
+        )
+    )
 
     @property
     def param_values(self) -> dict[sp.Symbol, sp.Rational]:
@@ -103,17 +111,12 @@ class ModuleSpec:
 
 # ---------------------------------------------------------------- helpers
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-
 
 def display_path(source: str) -> str:
-    """The robot file as named in generated files: relative to the repository
-    when inside it, else its file name, so output never depends on the cwd."""
-    path = Path(source).resolve()
-    try:
-        return path.relative_to(REPO_ROOT).as_posix()
-    except ValueError:
-        return path.name
+    """The robot file as named in generated files: relative to armgen's source root (the repository, or
+    the installed package's data) when inside it, else its file name, so output never depends on the cwd."""
+    return source_relative(source)
+
 
 def _flat(m) -> tuple[sp.Expr, ...]:
     if isinstance(m, sp.MatrixBase):
@@ -135,8 +138,9 @@ def _vec(name, doc, values, labels=None, structure=None) -> Arg:
 
 
 def _mat(name, doc, m: sp.Matrix, labels=None, structure=None) -> Arg:
-    return Arg(name, (m.rows, m.cols), doc, labels or _matrix_labels(name, m.rows, m.cols), _flat(m),
-               structure=structure)
+    return Arg(
+        name, (m.rows, m.cols), doc, labels or _matrix_labels(name, m.rows, m.cols), _flat(m), structure=structure
+    )
 
 
 def _scalar(name, doc, value) -> Arg:
@@ -145,8 +149,8 @@ def _scalar(name, doc, value) -> Arg:
 
 # ------------------------------------------------------------- the spec
 
-LAM_DEFAULT = 1e-3      # m: damping of the 2x2 Gram matrices; error ~ (lam / sigma_min)^2 away from singularities
-EPS_GRADIENT_DEFAULT = 1e-6   # m^2: smoothing of sqrt(m^2 + eps^2)
+LAM_DEFAULT = 1e-3  # m: damping of the 2x2 Gram matrices; error ~ (lam / sigma_min)^2 away from singularities
+EPS_GRADIENT_DEFAULT = 1e-6  # m^2: smoothing of sqrt(m^2 + eps^2)
 EPS_AVOIDANCE_DEFAULT = 1e-6  # m^4: added to m^2, the report's 1e-6 (Task 17)
 
 
@@ -175,10 +179,22 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     friction = _vec("b", "joint viscous friction the law compensates, tau_f = -b_i dq_i (N m s/rad)", k.b)
     k_i = _mat("K_I", "observer gain (1/s)", k.k_i)
     dt = _scalar("dt", "observer step (s)", k.dt)
-    sigma_in = Arg("sigma", (n,), "observer integral state p(0) + int(...) (N m s)",
-                   _vector_labels("sigma", n), _flat(model.sigma), in_state=True)
-    tau_hat_in = Arg("tau_hat", (n,), "external torque estimate (N m)",
-                     _vector_labels("tau_hat", n), _flat(model.tau_hat), in_state=True)
+    sigma_in = Arg(
+        "sigma",
+        (n,),
+        "observer integral state p(0) + int(...) (N m s)",
+        _vector_labels("sigma", n),
+        _flat(model.sigma),
+        in_state=True,
+    )
+    tau_hat_in = Arg(
+        "tau_hat",
+        (n,),
+        "external torque estimate (N m)",
+        _vector_labels("tau_hat", n),
+        _flat(model.tau_hat),
+        in_state=True,
+    )
 
     joints = [f"q{i + 1}" for i in range(n)]
     pose_labels = ("x (m)", "y (m)", "phi = q1+...+qn (rad)")
@@ -189,120 +205,306 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
     def tau_out(values, doc=tau_doc):
         return _vec("tau", doc, values)
 
-    lam_static = Regulariser("lam", LAM_DEFAULT,
-                             "inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; "
-                             "finite for lam > 0, exact for lam = 0 away from singularities")
-    lam_dynamic = Regulariser("lam", LAM_DEFAULT,
-                              "inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities")
-    eps_grad_reg = Regulariser("eps", EPS_GRADIENT_DEFAULT,
-                               "differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0")
-    eps_avoid_reg = Regulariser("eps", EPS_AVOIDANCE_DEFAULT,
-                                "divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)")
+    lam_static = Regulariser(
+        "lam",
+        LAM_DEFAULT,
+        "inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; "
+        "finite for lam > 0, exact for lam = 0 away from singularities",
+    )
+    lam_dynamic = Regulariser(
+        "lam",
+        LAM_DEFAULT,
+        "inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities",
+    )
+    eps_grad_reg = Regulariser(
+        "eps",
+        EPS_GRADIENT_DEFAULT,
+        "differentiates sqrt(m^2 + eps^2); finite for eps > 0, equals dm/dq for eps = 0 where m > 0",
+    )
+    eps_avoid_reg = Regulariser(
+        "eps",
+        EPS_AVOIDANCE_DEFAULT,
+        "divides by (m^2 + eps)^2 with m^2 >= 0 a sum of squares, finite for both signs of sin q2 when eps > 0 (docs/errata.md erratum 5)",
+    )
 
     f = []
 
     def add(name, doc, inputs, outputs, regs=(), uses_state=False, controller=False, task=None):
         f.append(FunctionSpec(name, doc, tuple(inputs), tuple(outputs), tuple(regs), uses_state, controller, task))
 
-    add("fk", "TCP pose [x, y, phi] of the tip of the last link.", [q],
-        [_vec("pose", "TCP pose", e["fk"], pose_labels)])
-    add("jacobian", "Pose Jacobian d[x, y, phi]/dq (rows x, y, phi).", [q],
-        [_mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels)])
-    add("fk_jacobian", "TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension).",
-        [q], [_vec("pose", "TCP pose", e["fk"], pose_labels),
-              _mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels)])
-    add("jacobian_dot", "Time derivative of the pose Jacobian along dq.", [q, dq],
-        [_mat("Jdot", "d/dt of the pose Jacobian (m/(rad s))", e["jacobian_dot"], jdot_labels)])
-    add("tcp_velocity", "TCP velocity J(q) dq = [dx, dy, dphi].", [q, dq],
-        [_vec("velocity", "TCP velocity", e["tcp_velocity"], ("dx (m/s)", "dy (m/s)", "dphi (rad/s)"))])
-    add("mass_matrix", "Joint-space inertia matrix M(q) (symmetric positive definite).", [q],
-        [_mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA)])
-    add("coriolis_matrix", "Coriolis matrix C(q, dq) from the Christoffel symbols of M; M dot - 2 C is skew.", [q, dq],
-        [_mat("C", "Coriolis matrix (kg m^2/s)", e["coriolis_matrix"])])
+    add(
+        "fk", "TCP pose [x, y, phi] of the tip of the last link.", [q], [_vec("pose", "TCP pose", e["fk"], pose_labels)]
+    )
+    add(
+        "jacobian",
+        "Pose Jacobian d[x, y, phi]/dq (rows x, y, phi).",
+        [q],
+        [_mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels)],
+    )
+    add(
+        "fk_jacobian",
+        "TCP pose and pose Jacobian in one call (one joint CSE: J reuses the pose's terms; extension).",
+        [q],
+        [
+            _vec("pose", "TCP pose", e["fk"], pose_labels),
+            _mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels),
+        ],
+    )
+    add(
+        "jacobian_dot",
+        "Time derivative of the pose Jacobian along dq.",
+        [q, dq],
+        [_mat("Jdot", "d/dt of the pose Jacobian (m/(rad s))", e["jacobian_dot"], jdot_labels)],
+    )
+    add(
+        "tcp_velocity",
+        "TCP velocity J(q) dq = [dx, dy, dphi].",
+        [q, dq],
+        [_vec("velocity", "TCP velocity", e["tcp_velocity"], ("dx (m/s)", "dy (m/s)", "dphi (rad/s)"))],
+    )
+    add(
+        "mass_matrix",
+        "Joint-space inertia matrix M(q) (symmetric positive definite).",
+        [q],
+        [_mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA)],
+    )
+    add(
+        "coriolis_matrix",
+        "Coriolis matrix C(q, dq) from the Christoffel symbols of M; M dot - 2 C is skew.",
+        [q, dq],
+        [_mat("C", "Coriolis matrix (kg m^2/s)", e["coriolis_matrix"])],
+    )
     c_dq = (e["coriolis_matrix"] * s.dq).applyfunc(sp.expand)
-    add("coriolis_torque", "Coriolis and centrifugal torque C(q, dq) dq.", [q, dq],
-        [_vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE)])
-    add("gravity_torque", "Gravity torque g(q) = dV/dq (gravity along -y).", [q],
-        [_vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)])
-    add("mass_coriolis_gravity", "M(q), C(q, dq) dq and g(q) in one call (one joint CSE).", [q, dq],
-        [_mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA),
-         _vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE),
-         _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)])
-    add("momentum", "Generalised momentum M(q) dq.", [q, dq],
-        [_vec("momentum", "generalised momentum (N m s)", e["momentum"], structure=FORCE)])
-    add("forward_dynamics", "Joint acceleration M^-1 (tau - C dq - g) of the rigid-body model (no friction).",
-        [q, dq, tau_in], [Arg("ddq", (n,), "joint accelerations (rad/s^2)", _vector_labels("ddq", n),
-                              tuple(e["forward_dynamics"]), structure=SOLVE,
-                              system=(tuple(e["mass_matrix"]), tuple(e["forward_dynamics_rhs"])))])
-    add("manipulability", "Exact manipulability sqrt(det(Jt Jt^T)) of the 2 x n translational Jacobian (Cauchy-Binet).",
-        [q], [_scalar("m", "manipulability (m^2)", e["manipulability"])])
+    add(
+        "coriolis_torque",
+        "Coriolis and centrifugal torque C(q, dq) dq.",
+        [q, dq],
+        [_vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE)],
+    )
+    add(
+        "gravity_torque",
+        "Gravity torque g(q) = dV/dq (gravity along -y).",
+        [q],
+        [_vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE)],
+    )
+    add(
+        "mass_coriolis_gravity",
+        "M(q), C(q, dq) dq and g(q) in one call (one joint CSE).",
+        [q, dq],
+        [
+            _mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA),
+            _vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE),
+            _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE),
+        ],
+    )
+    add(
+        "momentum",
+        "Generalised momentum M(q) dq.",
+        [q, dq],
+        [_vec("momentum", "generalised momentum (N m s)", e["momentum"], structure=FORCE)],
+    )
+    add(
+        "forward_dynamics",
+        "Joint acceleration M^-1 (tau - C dq - g) of the rigid-body model (no friction).",
+        [q, dq, tau_in],
+        [
+            Arg(
+                "ddq",
+                (n,),
+                "joint accelerations (rad/s^2)",
+                _vector_labels("ddq", n),
+                tuple(e["forward_dynamics"]),
+                structure=SOLVE,
+                system=(tuple(e["mass_matrix"]), tuple(e["forward_dynamics_rhs"])),
+            )
+        ],
+    )
+    add(
+        "manipulability",
+        "Exact manipulability sqrt(det(Jt Jt^T)) of the 2 x n translational Jacobian (Cauchy-Binet).",
+        [q],
+        [_scalar("m", "manipulability (m^2)", e["manipulability"])],
+    )
     if n == 3:
-        add("manipulability_report", "The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4).",
-            [q], [_scalar("m", "manipulability (m^2)", e["manipulability_report"])])
-    add("manipulability_gradient", "Gradient d/dq sqrt(m^2 + eps^2) of the exact manipulability.", [q, eps_grad],
-        [_vec("grad", "gradient (m^2/rad)", e["manipulability_gradient"])], [eps_grad_reg])
-    add("pseudo_inverse", "Damped pseudo-inverse Jt^T (Jt Jt^T + lam^2 I)^-1 of the translational Jacobian.", [q, lam],
-        [_mat("Jpinv", "pseudo-inverse, n x 2 (1/m)", e["pseudo_inverse"],
-              tuple(f"Jpinv({i + 1},{c})" for i in range(n) for c in ("x", "y")))], [lam_static])
-    add("nullspace_projector", "Dynamically consistent projector I - Jt^T (Jt M^-1 Jt^T + lam^2 I)^-1 Jt M^-1 (Problem 2.5.1).",
-        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector"])], [lam_dynamic])
-    add("nullspace_projector_static", "Static projector I - Jt^T Jpinv^T (Problem 2.5.7).",
-        [q, lam], [_mat("N", "projector (unitless)", e["nullspace_projector_static"])], [lam_static])
-    add("gravity_compensation", "tau = g(q) (Task 4).", [q],
-        [_vec("tau", tau_doc, e["gravity_compensation"], structure=FORCE)], controller=True)
-    add("joint_pd", "tau = -K_p (q - q_d) - K_d dq + g(q) (Problem 2.2.1 with gravity compensation).",
-        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd"])], controller=True)
-    add("joint_pd_uncompensated", "tau = -K_p (q - q_d) - K_d dq, no gravity compensation (Task 6).",
-        [q, dq, q_d, k_p, k_d], [tau_out(e["joint_pd_uncompensated"])], controller=True)
-    add("cartesian_impedance", "tau = Jt^T (-K (x - x_d) - D dx) + g(q) (Problem 2.3.4 with gravity compensation).",
-        [q, dq, x_d, k_t, d_t], [tau_out(e["cartesian_impedance"])], controller=True)
-    add("nullspace_damping", "tau = -N D_null dq with the dynamically consistent projector (Problem 2.5.3).",
-        [q, dq, d_null, lam], [tau_out(e["nullspace_damping"])], [lam_dynamic])
-    add("nullspace_damping_static", "tau = -N D_null dq with the static projector.",
-        [q, dq, d_null, lam], [tau_out(e["nullspace_damping_static"])], [lam_static])
-    add("singularity_avoidance", "tau = -dU/dq, U = k_s / (2 (m^2 + eps)) while m < m_threshold, exact m (Problem 2.5.6).",
-        [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance"])], [eps_avoid_reg])
+        add(
+            "manipulability_report",
+            "The report's closed form l1 l2 |sin q2| (Problem 2.5.5; a two-link measure, docs/errata.md erratum 4).",
+            [q],
+            [_scalar("m", "manipulability (m^2)", e["manipulability_report"])],
+        )
+    add(
+        "manipulability_gradient",
+        "Gradient d/dq sqrt(m^2 + eps^2) of the exact manipulability.",
+        [q, eps_grad],
+        [_vec("grad", "gradient (m^2/rad)", e["manipulability_gradient"])],
+        [eps_grad_reg],
+    )
+    add(
+        "pseudo_inverse",
+        "Damped pseudo-inverse Jt^T (Jt Jt^T + lam^2 I)^-1 of the translational Jacobian.",
+        [q, lam],
+        [
+            _mat(
+                "Jpinv",
+                "pseudo-inverse, n x 2 (1/m)",
+                e["pseudo_inverse"],
+                tuple(f"Jpinv({i + 1},{c})" for i in range(n) for c in ("x", "y")),
+            )
+        ],
+        [lam_static],
+    )
+    add(
+        "nullspace_projector",
+        "Dynamically consistent projector I - Jt^T (Jt M^-1 Jt^T + lam^2 I)^-1 Jt M^-1 (Problem 2.5.1).",
+        [q, lam],
+        [_mat("N", "projector (unitless)", e["nullspace_projector"])],
+        [lam_dynamic],
+    )
+    add(
+        "nullspace_projector_static",
+        "Static projector I - Jt^T Jpinv^T (Problem 2.5.7).",
+        [q, lam],
+        [_mat("N", "projector (unitless)", e["nullspace_projector_static"])],
+        [lam_static],
+    )
+    add(
+        "gravity_compensation",
+        "tau = g(q) (Task 4).",
+        [q],
+        [_vec("tau", tau_doc, e["gravity_compensation"], structure=FORCE)],
+        controller=True,
+    )
+    add(
+        "joint_pd",
+        "tau = -K_p (q - q_d) - K_d dq + g(q) (Problem 2.2.1 with gravity compensation).",
+        [q, dq, q_d, k_p, k_d],
+        [tau_out(e["joint_pd"])],
+        controller=True,
+    )
+    add(
+        "joint_pd_uncompensated",
+        "tau = -K_p (q - q_d) - K_d dq, no gravity compensation (Task 6).",
+        [q, dq, q_d, k_p, k_d],
+        [tau_out(e["joint_pd_uncompensated"])],
+        controller=True,
+    )
+    add(
+        "cartesian_impedance",
+        "tau = Jt^T (-K (x - x_d) - D dx) + g(q) (Problem 2.3.4 with gravity compensation).",
+        [q, dq, x_d, k_t, d_t],
+        [tau_out(e["cartesian_impedance"])],
+        controller=True,
+    )
+    add(
+        "nullspace_damping",
+        "tau = -N D_null dq with the dynamically consistent projector (Problem 2.5.3).",
+        [q, dq, d_null, lam],
+        [tau_out(e["nullspace_damping"])],
+        [lam_dynamic],
+    )
+    add(
+        "nullspace_damping_static",
+        "tau = -N D_null dq with the static projector.",
+        [q, dq, d_null, lam],
+        [tau_out(e["nullspace_damping_static"])],
+        [lam_static],
+    )
+    add(
+        "singularity_avoidance",
+        "tau = -dU/dq, U = k_s / (2 (m^2 + eps)) while m < m_threshold, exact m (Problem 2.5.6).",
+        [q, k_s, m_thr, eps_avoid],
+        [tau_out(e["singularity_avoidance"])],
+        [eps_avoid_reg],
+    )
     if n == 3:
-        add("singularity_avoidance_report", "As singularity_avoidance with the report's m = l1 l2 |sin q2|.",
-            [q, k_s, m_thr, eps_avoid], [tau_out(e["singularity_avoidance_report"])], [eps_avoid_reg])
+        add(
+            "singularity_avoidance_report",
+            "As singularity_avoidance with the report's m = l1 l2 |sin q2|.",
+            [q, k_s, m_thr, eps_avoid],
+            [tau_out(e["singularity_avoidance_report"])],
+            [eps_avoid_reg],
+        )
     complete_inputs = [q, dq, x_d, k_t, d_t, d_null, k_s, m_thr, eps_avoid, lam]
-    impedance_task = ("cartesian_impedance", ())     # the complete laws without N (...) terms
-    add("complete_control", "Impedance + g + N (-D_null dq) + N tau_avoid with the dynamic projector (Problem 2.5.7).",
-        complete_inputs, [tau_out(e["complete_control"])], [eps_avoid_reg, lam_dynamic], controller=True,
-        task=impedance_task)
-    add("complete_control_static", "As complete_control with the static projector I - Jt^T Jpinv^T (the report's choice).",
-        complete_inputs, [tau_out(e["complete_control_static"])], [eps_avoid_reg, lam_static], controller=True,
-        task=impedance_task)
+    impedance_task = ("cartesian_impedance", ())  # the complete laws without N (...) terms
+    add(
+        "complete_control",
+        "Impedance + g + N (-D_null dq) + N tau_avoid with the dynamic projector (Problem 2.5.7).",
+        complete_inputs,
+        [tau_out(e["complete_control"])],
+        [eps_avoid_reg, lam_dynamic],
+        controller=True,
+        task=impedance_task,
+    )
+    add(
+        "complete_control_static",
+        "As complete_control with the static projector I - Jt^T Jpinv^T (the report's choice).",
+        complete_inputs,
+        [tau_out(e["complete_control_static"])],
+        [eps_avoid_reg, lam_static],
+        controller=True,
+        task=impedance_task,
+    )
     if n == 3:
-        add("complete_control_report", "The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| "
+        add(
+            "complete_control_report",
+            "The report's 2.5.7 as it simulates Task 17: static projector and m = l1 l2 |sin q2| "
             "(sign of the avoidance term and its regularisation corrected, errata 5 and 8).",
-            complete_inputs, [tau_out(e["complete_control_report"])], [eps_avoid_reg, lam_static], controller=True,
-            task=impedance_task)
-    add("operational_space_control", "Operational-space law (extension, not in the report): "
+            complete_inputs,
+            [tau_out(e["complete_control_report"])],
+            [eps_avoid_reg, lam_static],
+            controller=True,
+            task=impedance_task,
+        )
+    add(
+        "operational_space_control",
+        "Operational-space law (extension, not in the report): "
         "Jt^T Lambda (K (x_d - x) - D dx - Jt' dq + Jt M^-1 (C dq + b dq)) + g - N D_null dq, "
         "Lambda = (Jt M^-1 Jt^T + lam^2 I)^-1; for lam = 0 the TCP follows x'' = K (x_d - x) - D dx "
         "whatever the nullspace does (erratum 12).",
-        [q, dq, x_d, k_t, d_t, friction, d_null, lam], [tau_out(e["operational_space_control"])], [lam_dynamic],
-        controller=True, task=("operational_space_control", ("D_null",)))
+        [q, dq, x_d, k_t, d_t, friction, d_null, lam],
+        [tau_out(e["operational_space_control"])],
+        [lam_dynamic],
+        controller=True,
+        task=("operational_space_control", ("D_null",)),
+    )
 
-    sigma_out = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True,
-                    structure=FORCE)
+    sigma_out = Arg(
+        "sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True, structure=FORCE
+    )
     zero_out = Arg("tau_hat", (n,), tau_hat_in.doc, tau_hat_in.labels, (sp.Integer(0),) * n, in_state=True)
-    add("observer_init", "Start the momentum observer: sigma = p(q, dq), tau_hat = 0.", [q, dq],
-        [sigma_out, zero_out], uses_state=True)
+    add(
+        "observer_init",
+        "Start the momentum observer: sigma = p(q, dq), tau_hat = 0.",
+        [q, dq],
+        [sigma_out, zero_out],
+        uses_state=True,
+    )
     step_sigma = Arg("sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_step_sigma"]), in_state=True)
-    step_tau_hat = Arg("tau_hat", (n,), tau_hat_in.doc, tau_hat_in.labels, _flat(e["observer_step_tau_hat"]), in_state=True)
-    add("observer_step", "One explicit-Euler step: sigma += dt (tau + C^T dq - g + tau_hat); tau_hat = K_I (p - sigma).",
-        [q, dq, tau_in, k_i, dt, sigma_in, tau_hat_in], [step_sigma, step_tau_hat], uses_state=True)
+    step_tau_hat = Arg(
+        "tau_hat", (n,), tau_hat_in.doc, tau_hat_in.labels, _flat(e["observer_step_tau_hat"]), in_state=True
+    )
+    add(
+        "observer_step",
+        "One explicit-Euler step: sigma += dt (tau + C^T dq - g + tau_hat); tau_hat = K_I (p - sigma).",
+        [q, dq, tau_in, k_i, dt, sigma_in, tau_hat_in],
+        [step_sigma, step_tau_hat],
+        uses_state=True,
+    )
 
     p = model.params
     values = p.values(robot)
-    fields = []
+    fields: list[ParamField] = []
     for group, syms in (("length", p.length), ("mass", p.mass), ("com", p.com), ("inertia", p.inertia)):
         fields.extend(ParamField(sym, group, i, values[sym]) for i, sym in enumerate(syms))
     fields.append(ParamField(p.gravity, "gravity", None, values[p.gravity]))
-    module = ModuleSpec(robot=robot.name, source=display_path(robot.source), n=n, params=tuple(fields), functions=tuple(f),
-                        dq=tuple(s.dq))
+    module = ModuleSpec(
+        robot=robot.name,
+        source=display_path(robot.source),
+        n=n,
+        params=tuple(fields),
+        functions=tuple(f),
+        dq=tuple(s.dq),
+    )
     _check_inputs_cover_outputs(module)
     _check_controller_tasks(module)
     return module
@@ -317,10 +519,14 @@ def _check_controller_tasks(module: ModuleSpec) -> None:
         task, zero = fn.task
         own = {a.name for a in fn.inputs}
         if not fn.controller or task not in by_name:
-            raise ValueError(f"spec: {fn.name}: task {task!r} is not a function of the spec (or {fn.name} is no controller)")
+            raise ValueError(
+                f"spec: {fn.name}: task {task!r} is not a function of the spec (or {fn.name} is no controller)"
+            )
         missing = ({a.name for a in by_name[task].inputs} | set(zero)) - own
         if missing:
-            raise ValueError(f"spec: {fn.name}: task {task} needs {', '.join(sorted(missing))}, not inputs of {fn.name}")
+            raise ValueError(
+                f"spec: {fn.name}: task {task} needs {', '.join(sorted(missing))}, not inputs of {fn.name}"
+            )
 
 
 def _check_inputs_cover_outputs(module: ModuleSpec) -> None:

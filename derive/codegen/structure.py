@@ -12,19 +12,20 @@ with like terms collected and their parameter coefficients factored
 the tails and the trig terms. Every step is an exact identity: f_abs = S^-T f
 is inverted by the tail sum, and dq -> omega is an invertible substitution.
 """
+
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Sequence
+from collections.abc import Sequence
 
 import sympy as sp
 
 from ..simplify import planar_trigsimp, symbolic_solve
 from .dag import symbols_in
 
-FORCE = "force"          # a generalised force or momentum: transforms with S^T
-INERTIA = "inertia"      # the joint-space inertia matrix: S^T M_abs S
-SOLVE = "solve"          # A^-1 b with A an inertia and b a force (forward dynamics): both rewritten, then solved
+FORCE = "force"  # a generalised force or momentum: transforms with S^T
+INERTIA = "inertia"  # the joint-space inertia matrix: S^T M_abs S
+SOLVE = "solve"  # A^-1 b with A an inertia and b a force (forward dynamics): both rewritten, then solved
 
 
 def _rates(dq: Sequence[sp.Symbol]):
@@ -33,7 +34,7 @@ def _rates(dq: Sequence[sp.Symbol]):
     omega = [sp.Dummy(f"omega{k + 1}", real=True) for k in range(n)]
     dq_of_omega = {dq[0]: omega[0]}
     dq_of_omega.update({dq[k]: omega[k] - omega[k - 1] for k in range(1, n)})
-    omega_of_dq = {omega[k]: sp.Add(*dq[:k + 1]) for k in range(n)}
+    omega_of_dq = {omega[k]: sp.Add(*dq[: k + 1]) for k in range(n)}
     return omega, dq_of_omega, omega_of_dq
 
 
@@ -71,6 +72,7 @@ def force_tail_sum(f: Sequence[sp.Expr], dq: Sequence[sp.Symbol], params: set) -
 
 def inertia_tail_sum(m: Sequence[sp.Expr], n: int, params: set) -> tuple[sp.Expr, ...]:
     """M_ij = sum_{a >= i, b >= j} M_abs_ab with M_abs = S^-T M S^-1, collected (row-major)."""
+
     def entry(i, j):
         return m[i * n + j] if i < n and j < n else sp.Integer(0)
 
@@ -80,8 +82,7 @@ def inertia_tail_sum(m: Sequence[sp.Expr], n: int, params: set) -> tuple[sp.Expr
         for b in range(n):
             diff = entry(a, b) - entry(a + 1, b) - entry(a, b + 1) + entry(a + 1, b + 1)
             m_abs[a, b] = collect_state(planar_trigsimp(sp.expand(diff)), state)
-    return tuple(sp.Add(*[m_abs[a, b] for a in range(i, n) for b in range(j, n)])
-                 for i in range(n) for j in range(n))
+    return tuple(sp.Add(*[m_abs[a, b] for a in range(i, n) for b in range(j, n)]) for i in range(n) for j in range(n))
 
 
 def solve_tail_sums(a: Sequence[sp.Expr], b: Sequence[sp.Expr], dq, params: set) -> tuple[sp.Expr, ...]:
@@ -94,13 +95,15 @@ def solve_tail_sums(a: Sequence[sp.Expr], b: Sequence[sp.Expr], dq, params: set)
     return tuple(symbolic_solve(sp.Matrix(n, n, a_short), sp.Matrix(b_short), symmetric=True))
 
 
-def restructure(kind: str | None, values: tuple[sp.Expr, ...], dq, params: set,
-                system: tuple = ()) -> tuple[sp.Expr, ...]:
+def restructure(
+    kind: str | None, values: tuple[sp.Expr, ...], dq, params: set, system: tuple = ()
+) -> tuple[sp.Expr, ...]:
     """Apply the rewrite a spec output asks for (None: unchanged)."""
     if kind is None:
         return values
     if kind == SOLVE:
-        return solve_tail_sums(*system, dq, params)
+        a, b = system
+        return solve_tail_sums(a, b, dq, params)
     if kind == FORCE:
         return force_tail_sum(values, dq, params)
     if kind == INERTIA:

@@ -14,10 +14,11 @@ SymPy cannot distribute constant factors over them and CSE keeps them as
 temporaries. The identities are exact; rounding stays at the level of a
 direct call.
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from itertools import combinations
-from typing import Sequence
 
 import sympy as sp
 
@@ -57,7 +58,7 @@ def plan_splits(requested: dict[sp.Expr, set[str]]) -> dict[sp.Expr, tuple[sp.Ex
         pending = [a for a in need if a not in split]
         if not pending:
             return split
-        angle = min(pending, key=lambda a: (-len(a.args), sp.srepr(a)))     # srepr: hash-independent
+        angle = min(pending, key=lambda a: (-len(a.args), sp.srepr(a)))  # srepr: hash-independent
         terms = sp.Add.make_args(angle)
         best = None
         for size in range(1, len(terms) // 2 + 1):
@@ -67,6 +68,7 @@ def plan_splits(requested: dict[sp.Expr, set[str]]) -> dict[sp.Expr, tuple[sp.Ex
                 cost = sum(len({SIN, COS} - need.get(part, set())) for part in (first, rest) if part.is_Add)
                 if best is None or cost < best[0]:
                     best = (cost, first, rest)
+        assert best is not None  # every sum of two or more terms has a split
         _, first, rest = best
         split[angle] = (first, rest)
         for part in (first, rest):
@@ -103,13 +105,15 @@ class JointTrig:
                 s, c = self.sin_cos(node.args[0])
                 return s if isinstance(node, sp.sin) else c
             return node
+
         return rebuild(expr, node_rewrite, cache)
 
 
 def joint_trig(outputs: Sequence[Sequence[sp.Expr]]):
     """(rewritten outputs, [(placeholder, definition), ...] in dependency order)."""
     flat = [sp.sympify(x) for out in outputs for x in out]
-    jt, cache = JointTrig(plan_splits(requested_sums(flat))), {}
+    jt = JointTrig(plan_splits(requested_sums(flat)))
+    cache: dict = {}
     rewritten = [tuple(jt.rewrite(x, cache) for x in out) for out in outputs]
     return rewritten, jt.definitions
 

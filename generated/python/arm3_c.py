@@ -6,8 +6,10 @@ ValueError naming the argument, what it must be and what it got; see
 arm3.py); each call broadcasts its inputs, makes them contiguous and
 evaluates the whole batch in one C call (arm3_<function>_batch), or one
 call per state when ``params`` has batch dimensions (the C parameters are one
-struct per call). The shared library is built by ``make bindings``
-(build/c/libarm3.so); ``load(path, real)`` opens another build, e.g. a
+struct per call). The shared library libarm3.so is looked for beside this
+file; build it there with ``python -m derive.bindings --out DIR`` (DIR: the
+folder this file was generated into, holding python/ and c/; ``make bindings``
+does it for generated/). ``load(path, real)`` opens another build, e.g. a
 float one (real="float").
 """
 from __future__ import annotations
@@ -113,6 +115,7 @@ def _warn_if_zero(value, function, name):
         warnings.warn(f"{function}: {name} = 0 removes the regularisation; the result is not finite at singular configurations",
                       RuntimeWarning, stacklevel=3)
 
+# The C header's types and prototypes (the manifest api/arm3.json's "cdef"); {REAL} is the scalar type.
 CDEF = """
 typedef {REAL} arm3_real;
 typedef struct {
@@ -191,8 +194,28 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
 void arm3_operational_space_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *b, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
+void arm3_fk_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
+void arm3_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real J[9]);
+void arm3_fk_jacobian_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9]);
+void arm3_forward_dynamics_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
+void arm3_mass_matrix_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real M[9]);
+void arm3_coriolis_matrix_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real C[9]);
+void arm3_coriolis_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3]);
+void arm3_gravity_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real g[3]);
+void arm3_mass_coriolis_gravity_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
+void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
+void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
+void arm3_joint_pd_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
+void arm3_joint_pd_uncompensated_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
+void arm3_cartesian_impedance_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_params *p, arm3_real tau[3]);
+void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_operational_space_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_observer_init_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
+void arm3_observer_step_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 """
-DEFAULT_LIBRARY = Path(__file__).resolve().parents[2] / "build" / "c" / "libarm3.so"
+DEFAULT_LIBRARY = Path(__file__).resolve().with_name("libarm3.so")
 
 
 class Library:
@@ -203,7 +226,9 @@ class Library:
             raise ValueError(f"real must be 'double' or 'float', got {real!r}")
         path = Path(path) if path is not None else DEFAULT_LIBRARY
         if not path.exists():
-            raise FileNotFoundError(f"{path}: shared library not found; build it with `make bindings`")
+            hint = f"; build it with `python -m derive.bindings --out {path.parent.parent}`" \
+                if path == DEFAULT_LIBRARY else ""
+            raise FileNotFoundError(f"{path}: shared library not found{hint}")
         self.ffi = cffi.FFI()
         self.ffi.cdef(CDEF.replace("{REAL}", real))
         self.lib = self.ffi.dlopen(str(path))

@@ -6,7 +6,7 @@
  * is added); the RK4 stages and the steps in between shift them to their
  * angles (stage_trig.h).
  *
- * The library holds two builds of the generated file (mk/sim.mk): parameters
+ * The library holds two builds of the generated file (sim/build.py): parameters
  * read from the struct, and the robot file's values folded in as constants
  * (<NAME>_FOLD_PARAMS, its functions renamed <fn>_folded): 119 instead of 160
  * operations per forward dynamics. A run whose parameters are the robot
@@ -19,13 +19,18 @@
 #include <string.h>
 
 #include SIM_ROBOT_HEADER
+#include SIM_API_HEADER
 
 #define SIM_CAT2(a, b) a##_##b
 #define SIM_CAT(a, b) SIM_CAT2(a, b)
+#define SIM_CAT3_(a, b, c) a##_##b##_##c
+#define SIM_CAT3(a, b, c) SIM_CAT3_(a, b, c)
 #define GEN(fn) SIM_CAT(SIM_ROBOT, fn) /* GEN(fk) -> arm3_fk */
 #define FOLDED(fn) SIM_CAT(GEN(fn), folded) /* FOLDED(fk_sc) -> arm3_fk_sc_folded */
+#define API(table) SIM_CAT(SIM_NAME, table) /* API(CONTROLLERS) -> ARM3_CONTROLLERS, the X-macro tables */
+#define ARGS(controller) SIM_CAT3(SIM_NAME, CONTROLLER_ARGS, controller) /* its inputs, X(name) each */
 
-#define N SIM_DOF
+#define N API(DOF)
 typedef GEN(real) real_t;
 typedef GEN(params) params_t;
 typedef GEN(observer_state) observer_t;
@@ -34,37 +39,71 @@ typedef GEN(observer_state) observer_t;
 _Static_assert(sizeof(real_t) == sizeof(double), "build the generated code with double precision");
 
 int sim_dof(void) { return N; }
+int sim_param_count(void) { return API(PARAM_COUNT); }
 
-/* The report's 3-link laws (complete_control_report, manipulability_report)
- * are generated for 3-link arms only; mk/sim.mk sets SIM_REPORT_LAWS from the
- * header, and without them that controller is refused and the report's
- * manipulability column is NaN. */
-#ifndef SIM_REPORT_LAWS
-#define SIM_REPORT_LAWS 1
-#endif
-#if SIM_REPORT_LAWS
-#define SIM_REPORT_FUNCTIONS(X) X(complete_control_report_sc)
-#else
-#define SIM_REPORT_FUNCTIONS(X)
-#endif
+/* Controller codes by name, SIM_CODE_<name>, from the robot's table. */
+enum {
+    SIM_CODE_none = 0,
+#define SIM_CODE_ENTRY(code, name, NAME) SIM_CODE_##name = code,
+    API(CONTROLLERS)(SIM_CODE_ENTRY)
+};
 
-/* The generated functions the loop calls, from one of the two builds. */
-#define SIM_MODEL_FUNCTIONS(X)                                                                       \
-    X(fk_jacobian_sc) X(forward_dynamics_sc) X(gravity_compensation_sc) X(joint_pd_sc)              \
-    X(joint_pd_uncompensated_sc) X(cartesian_impedance_sc) X(complete_control_sc)                   \
-    X(complete_control_static_sc) X(operational_space_control_sc) X(observer_init_sc)               \
-    X(observer_step_sc) SIM_REPORT_FUNCTIONS(X)
+/* Every controller input the loop can supply, under the spec's input name: the
+ * measurement (q, dq, set each step) and the sim_config fields (b: friction).
+ * A law whose inputs are all among these runs with no edit here; one with an
+ * input missing here does not compile ("law_inputs has no member named ..."). */
+typedef struct {
+    const double *q, *dq;
+    const double *q_d, *K_p, *K_d, *x_d, *K, *D, *D_null, *b;
+    double k_s, m_threshold, eps, lam;
+} law_inputs;
+
+static law_inputs inputs_of(const sim_config *c)
+{
+    law_inputs in = {NULL, NULL, c->q_d, c->K_p, c->K_d, c->x_d, c->K, c->D, c->D_null, c->friction,
+                     c->k_s, c->m_threshold, c->eps, c->lam};
+    return in;
+}
+
+/* The names of each code and its inputs, for Python to check against the manifest. */
+#define SIM_INPUT_NAME(arg) " " #arg
+#define SIM_NAME_ENTRY(code, name, NAME) [code] = #name,
+#define SIM_INPUTS_ENTRY(code, name, NAME) [code] = "" ARGS(name)(SIM_INPUT_NAME),
+static const char *const CONTROLLER_NAMES[API(CONTROLLER_COUNT)] = {[0] = "none", API(CONTROLLERS)(SIM_NAME_ENTRY)};
+static const char *const CONTROLLER_INPUTS[API(CONTROLLER_COUNT)] = {[0] = "", API(CONTROLLERS)(SIM_INPUTS_ENTRY)};
+int sim_controller_count(void) { return API(CONTROLLER_COUNT); }
+const char *sim_controller_name(int code)
+{
+    return code >= 0 && code < API(CONTROLLER_COUNT) ? CONTROLLER_NAMES[code] : NULL;
+}
+const char *sim_controller_inputs(int code)
+{
+    /* Each entry starts with the space before its first name. */
+    const char *s = code >= 0 && code < API(CONTROLLER_COUNT) ? CONTROLLER_INPUTS[code] : NULL;
+    return s && *s == ' ' ? s + 1 : s;
+}
+
+/* The generated functions the loop calls, from one of the two builds: the
+ * plant's, the observer's and every controller's _sc entry point. X-macros
+ * X(fn); SIM_MODEL_FUNCTIONS(X) also expands X##_LAW(code, name, NAME) over
+ * the controller table, so each X has a _LAW sibling. */
+#define SIM_MODEL_FUNCTIONS(X) \
+    X(fk_jacobian_sc) X(forward_dynamics_sc) X(observer_init_sc) X(observer_step_sc) API(CONTROLLERS)(X##_LAW)
 
 #define SIM_DECLARE_FOLDED(fn) extern __typeof__(GEN(fn)) FOLDED(fn);
+#define SIM_DECLARE_FOLDED_LAW(code, name, NAME) SIM_DECLARE_FOLDED(name##_sc)
 SIM_MODEL_FUNCTIONS(SIM_DECLARE_FOLDED)
 
 typedef struct {
 #define SIM_POINTER(fn) __typeof__(GEN(fn)) *fn;
+#define SIM_POINTER_LAW(code, name, NAME) SIM_POINTER(name##_sc)
     SIM_MODEL_FUNCTIONS(SIM_POINTER)
 } model_build;
 
 #define SIM_PARAM_ENTRY(fn) GEN(fn),
+#define SIM_PARAM_ENTRY_LAW(code, name, NAME) SIM_PARAM_ENTRY(name##_sc)
 #define SIM_FOLDED_ENTRY(fn) FOLDED(fn),
+#define SIM_FOLDED_ENTRY_LAW(code, name, NAME) SIM_FOLDED_ENTRY(name##_sc)
 static const model_build PARAM_BUILD = {SIM_MODEL_FUNCTIONS(SIM_PARAM_ENTRY)};
 static const model_build FOLDED_BUILD = {SIM_MODEL_FUNCTIONS(SIM_FOLDED_ENTRY)};
 
@@ -73,11 +112,14 @@ static int params_are_the_robot_files(const params_t *p)
 {
     params_t d;
     GEN(params_default)(&d);
-    for (int i = 0; i < N; ++i)
-        if (p->length[i] != d.length[i] || p->mass[i] != d.mass[i] || p->com[i] != d.com[i] ||
-            p->inertia[i] != d.inertia[i])
-            return 0;
-    return p->gravity == d.gravity;
+#define SIM_SAME_ARRAY(field, count, offset) \
+    for (int i = 0; i < (count); ++i)        \
+        if (p->field[i] != d.field[i]) return 0;
+#define SIM_SAME_SCALAR(field, offset) \
+    if (p->field != d.field) return 0;
+    API(PARAM_ARRAYS)(SIM_SAME_ARRAY)
+    API(PARAM_SCALARS)(SIM_SAME_SCALAR)
+    return 1;
 }
 
 /* The state's joint trig comes from libm every SIM_TRIG_ANCHOR_STEPS steps;
@@ -115,16 +157,26 @@ static int all_finite(const double *v, int n)
     return 1;
 }
 
+/* The flat params array in the manifest's layout -> the generated struct. */
 static void params_from_array(const double *a, params_t *p)
 {
-    for (int i = 0; i < N; ++i) {
-        p->length[i] = a[i];
-        p->mass[i] = a[N + i];
-        p->com[i] = a[2 * N + i];
-        p->inertia[i] = a[3 * N + i];
-    }
-    p->gravity = a[4 * N];
+#define SIM_READ_ARRAY(field, count, offset) \
+    for (int i = 0; i < (count); ++i) p->field[i] = a[(offset) + i];
+#define SIM_READ_SCALAR(field, offset) p->field = a[offset];
+    API(PARAM_ARRAYS)(SIM_READ_ARRAY)
+    API(PARAM_SCALARS)(SIM_READ_SCALAR)
 }
+
+/* Zero for any law input: an input of the task tables' zero lists is set to it. */
+static const double ZEROS[N * N > 4 ? N * N : 4];
+static void zero_array(const double **v) { *v = ZEROS; }
+static void zero_scalar(double *v) { *v = 0.0; }
+#define SIM_ZERO_INPUT(in, arg) _Generic(&(in).arg, const double **: zero_array, double *: zero_scalar)(&(in).arg);
+
+/* Whether a law input is missing: a NULL array (scalars are always given). */
+static int array_absent(const double *const *v) { return *v == NULL; }
+static int scalar_absent(const double *v) { (void)v; return 0; }
+#define SIM_ABSENT(in, arg) _Generic(&(in).arg, const double **: array_absent, double *: scalar_absent)(&(in).arg)
 
 /* What a stage needs that depends on its angles alone: their sines and
  * cosines and, with a wall, the penetration depth there and the normal's
@@ -249,41 +301,19 @@ static void rk4_step(const sim_config *c, const model_build *m, const params_t *
     }
 }
 
-/* One evaluation of the selected generated law at the measurement (q, dq), t = sin/cos of q. */
-static void control(const sim_config *c, const model_build *m, const params_t *p, const joint_trig *t,
-                    const double *q, const double *dq, double tau[N])
+/* One evaluation of the selected generated law at the measurement (in->q, in->dq), t = sin/cos of q:
+ * each controller's _sc entry with its inputs, in the order of its row of the table. */
+static void control(int controller, const model_build *m, const params_t *p, const joint_trig *t,
+                    const law_inputs *in, double tau[N])
 {
     const double *s = t->s, *co = t->c;
-    switch (c->controller) {
-    case SIM_CTRL_GRAVITY_COMPENSATION:
-        m->gravity_compensation_sc(s, co, q, p, tau);
+#define SIM_LAW_ARG(arg) in->arg,
+#define SIM_LAW_CASE(code, name, NAME) \
+    case code:                         \
+        m->name##_sc(s, co, ARGS(name)(SIM_LAW_ARG) p, tau); \
         break;
-    case SIM_CTRL_JOINT_PD:
-        m->joint_pd_sc(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
-        break;
-    case SIM_CTRL_JOINT_PD_UNCOMPENSATED:
-        m->joint_pd_uncompensated_sc(s, co, q, dq, c->q_d, c->K_p, c->K_d, p, tau);
-        break;
-    case SIM_CTRL_CARTESIAN_IMPEDANCE:
-        m->cartesian_impedance_sc(s, co, q, dq, c->x_d, c->K, c->D, p, tau);
-        break;
-    case SIM_CTRL_COMPLETE_CONTROL:
-        m->complete_control_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
-                                 c->lam, p, tau);
-        break;
-    case SIM_CTRL_COMPLETE_CONTROL_STATIC:
-        m->complete_control_static_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
-                                        c->lam, p, tau);
-        break;
-#if SIM_REPORT_LAWS
-    case SIM_CTRL_COMPLETE_CONTROL_REPORT:
-        m->complete_control_report_sc(s, co, q, dq, c->x_d, c->K, c->D, c->D_null, c->k_s, c->m_threshold, c->eps,
-                                        c->lam, p, tau);
-        break;
-#endif
-    case SIM_CTRL_OPERATIONAL_SPACE:
-        m->operational_space_control_sc(s, co, q, dq, c->x_d, c->K, c->D, c->friction, c->D_null, c->lam, p, tau);
-        break;
+    switch (controller) {
+    API(CONTROLLERS)(SIM_LAW_CASE)
     default:
         for (int i = 0; i < N; ++i) tau[i] = 0.0;
         break;
@@ -301,30 +331,45 @@ static int fail(char *message, size_t len, int status, const char *fmt, double t
     return status;
 }
 
+/* The first input the selected law takes that the config leaves NULL (its spec name), or NULL. */
+static const char *missing_input(const sim_config *c)
+{
+    law_inputs in = inputs_of(c);
+    in.q = in.dq = ZEROS; /* the measurement, always there */
+#define SIM_CHECK_ARG(arg) \
+    if (SIM_ABSENT(in, arg)) return #arg;
+#define SIM_CHECK_CASE(code, name, NAME) \
+    case code:                           \
+        ARGS(name)(SIM_CHECK_ARG)        \
+        break;
+    switch (c->controller) {
+    API(CONTROLLERS)(SIM_CHECK_CASE)
+    default:
+        break;
+    }
+    return NULL;
+}
+
 static int check_config(const sim_config *c, const sim_record *r, char *message, size_t len)
 {
-    const char *missing = NULL;
+    const char *missing = NULL, *input = NULL;
     if (!c->params) missing = "params";
     else if (!c->joint_damping) missing = "joint_damping";
-    else if ((c->controller == SIM_CTRL_JOINT_PD || c->controller == SIM_CTRL_JOINT_PD_UNCOMPENSATED) &&
-             (!c->q_d || !c->K_p || !c->K_d)) missing = "q_d, K_p or K_d";
-    else if (c->controller >= SIM_CTRL_CARTESIAN_IMPEDANCE && (!c->x_d || !c->K || !c->D)) missing = "x_d, K or D";
-    else if (c->controller >= SIM_CTRL_COMPLETE_CONTROL && !c->D_null) missing = "D_null";
-    else if (c->controller == SIM_CTRL_OPERATIONAL_SPACE && !c->friction) missing = "friction";
     else if (!r->q || !r->dq || !r->q_meas || !r->dq_meas || !r->tau || !r->tau_hat) missing = "a state record array";
     if (missing) {
         if (message && len) snprintf(message, len, "config: %s not given", missing);
         return SIM_BAD_CONFIG;
     }
-    if (!(c->dt > 0.0) || c->n_steps < 0 || c->controller < SIM_CTRL_NONE ||
-        c->controller > SIM_CTRL_OPERATIONAL_SPACE) {
-        if (message && len) snprintf(message, len, "config: dt must be > 0, n_steps >= 0, controller known");
+    if (!(c->dt > 0.0) || c->n_steps < 0 || c->controller < 0 || c->controller >= API(CONTROLLER_COUNT)) {
+        if (message && len)
+            snprintf(message, len, "config: dt must be > 0, n_steps >= 0, controller a code 0 .. %d of this robot",
+                     API(CONTROLLER_COUNT) - 1);
         return SIM_BAD_CONFIG;
     }
-    if (!SIM_REPORT_LAWS && c->controller == SIM_CTRL_COMPLETE_CONTROL_REPORT) {
+    if ((input = missing_input(c)) != NULL) {
         if (message && len)
-            snprintf(message, len, "config: complete_control_report is the report's 3-link law; this %d-link "
-                     "robot has none (use complete_control)", N);
+            snprintf(message, len, "config: %s needs its input %s%s, not given", CONTROLLER_NAMES[c->controller],
+                     input, strcmp(input, "b") == 0 ? " (the field friction)" : "");
         return SIM_BAD_CONFIG;
     }
     return SIM_OK;
@@ -339,6 +384,7 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
     stage_angles ax;            /* the state's angle terms */
     joint_trig tm;              /* sin/cos of the measurement's angles (with angle noise) */
     const model_build *m;
+    law_inputs in = inputs_of(c);
     int status;
 
     if (rows) *rows = 0;
@@ -375,7 +421,9 @@ int sim_run(const sim_config *c, const double *q0, const double *dq0, sim_record
         }
 
         /* The controller first: the step's integration waits on tau_k. */
-        control(c, m, &p, trig_m, qm, dqm, tau);
+        in.q = qm;
+        in.dq = dqm;
+        control(c->controller, m, &p, trig_m, &in, tau);
         if (!all_finite(tau, N))
             return fail(message, message_len, SIM_NONFINITE_TORQUE,
                         "t=%g s: controller returned a non-finite torque at q=[%g, %g, .., %g] "
@@ -413,18 +461,37 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
         !r->tau_task || !r->tau_contact || !r->tau_friction || !r->pose || !r->tcp_velocity || !r->contact_force ||
         !r->penetration || !r->manipulability)
         return SIM_BAD_CONFIG;
+    if (c->controller < 0 || c->controller >= API(CONTROLLER_COUNT) || missing_input(c)) return SIM_BAD_CONFIG;
     params_from_array(c->params, &p);
+    /* The task part's inputs: the controller's, those of its zero list set to zero. */
+    law_inputs task_in = inputs_of(c);
+#define SIM_ZERO_TASK_INPUT(arg) SIM_ZERO_INPUT(task_in, arg)
+#define SIM_ZERO_CASE(controller, task) \
+    case SIM_CODE_##controller:         \
+        SIM_CAT3(SIM_NAME, CONTROLLER_TASK_ZERO, controller)(SIM_ZERO_TASK_INPUT) break;
+    switch (c->controller) {
+    API(CONTROLLER_TASKS)(SIM_ZERO_CASE)
+    default:
+        break;
+    }
     for (long k = 0; k < rows; ++k) {
         const double *q = r->q + k * N, *dq = r->dq + k * N;
         double *task = r->tau_task + k * N;
-        if (c->controller == SIM_CTRL_OPERATIONAL_SPACE) {
-            static const double no_damping[N * N];
-            GEN(operational_space_control)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, c->friction,
-                                           no_damping, c->lam, &p, task);
-        } else if (c->controller >= SIM_CTRL_COMPLETE_CONTROL) /* every complete_control* law */
-            GEN(cartesian_impedance)(r->q_meas + k * N, r->dq_meas + k * N, c->x_d, c->K, c->D, &p, task);
-        else
+        task_in.q = r->q_meas + k * N;
+        task_in.dq = r->dq_meas + k * N;
+        /* The plain entry point of the task function, called with its own inputs (those of the
+         * controller of that name in the table). */
+#define SIM_TASK_ARG(arg) task_in.arg,
+#define SIM_TASK_CASE(controller, task_fn)                \
+    case SIM_CODE_##controller:                           \
+        GEN(task_fn)(ARGS(task_fn)(SIM_TASK_ARG) & p, task); \
+        break;
+        switch (c->controller) {
+        API(CONTROLLER_TASKS)(SIM_TASK_CASE)
+        default:
             memcpy(task, r->tau + k * N, sizeof(double) * N);
+            break;
+        }
         stage_angles aq;
         joint_trig_libm(q, &aq.t);
         angle_terms(c, &PARAM_BUILD, &p, q, &aq);
@@ -433,7 +500,9 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
         GEN(fk)(q, &p, r->pose + 3 * k);
         GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);
         GEN(manipulability)(q, &p, r->manipulability + 2 * k);
-#if SIM_REPORT_LAWS
+        /* The report's 3-link measure, where the spec generated it (sim/build.py passes
+         * -DSIM_HAS_<fn> for every function of the manifest). */
+#ifdef SIM_HAS_manipulability_report
         GEN(manipulability_report)(q, &p, r->manipulability + 2 * k + 1);
 #else
         r->manipulability[2 * k + 1] = NAN;

@@ -6,27 +6,18 @@
  * controller output over each step, adds the measurement noise passed in,
  * and integrates with classic RK4. One call runs the whole scenario.
  *
- * Compiled once per robot with -DSIM_ROBOT=<name> -DSIM_DOF=<NAME>_DOF
- * -DSIM_ROBOT_HEADER='"<name>.h"'; the interface below has no size in it,
- * so Python reads the joint count from sim_dof().
+ * Compiled once per robot by sim/build.py with -DSIM_ROBOT=<name>
+ * -DSIM_NAME=<NAME> -DSIM_ROBOT_HEADER='"<name>.h"'
+ * -DSIM_API_HEADER='"<name>_api.h"': the controllers, their inputs and the
+ * parameter layout come from the robot's generated X-macro tables. The
+ * interface below has no size and no controller code in it, so Python reads
+ * the joint count from sim_dof() and the codes from api/<name>.json (the
+ * same table; sim_controller_name/_inputs expose the loop's view of it).
  */
 #ifndef SIM_LOOP_H
 #define SIM_LOOP_H
 
 #include <stddef.h>
-
-/* Controllers: the generated function each one calls per step. */
-enum sim_controller {
-    SIM_CTRL_NONE = 0,                 /* tau = 0 */
-    SIM_CTRL_GRAVITY_COMPENSATION = 1, /* gravity_compensation */
-    SIM_CTRL_JOINT_PD = 2,             /* joint_pd */
-    SIM_CTRL_JOINT_PD_UNCOMPENSATED = 3, /* joint_pd_uncompensated */
-    SIM_CTRL_CARTESIAN_IMPEDANCE = 4,  /* cartesian_impedance */
-    SIM_CTRL_COMPLETE_CONTROL = 5,     /* complete_control (dynamically consistent N) */
-    SIM_CTRL_COMPLETE_CONTROL_STATIC = 6, /* complete_control_static */
-    SIM_CTRL_COMPLETE_CONTROL_REPORT = 7, /* complete_control_report (static N, m = l1 l2 |sin q2|) */
-    SIM_CTRL_OPERATIONAL_SPACE = 8     /* operational_space_control (extension: TCP decoupled from the nullspace) */
-};
 
 /* Status codes of sim_run (message says more). */
 enum sim_status {
@@ -40,16 +31,18 @@ enum sim_status {
 typedef struct {
     double dt;                 /* step (s); controller and observer run once per step */
     long n_steps;              /* the run covers t = 0 .. n_steps dt */
-    const double *params;      /* length[n], mass[n], com[n], inertia[n], gravity */
+    const double *params;      /* sim_param_count() values in the layout of api/<robot>.json "params" */
     const double *joint_damping; /* n, N m s/rad: plant friction -D dq */
-    int controller;            /* enum sim_controller */
-    const double *q_d;         /* n       joint_pd* */
-    const double *K_p, *K_d;   /* n*n     joint_pd* (row-major) */
-    const double *x_d;         /* 2       Cartesian laws */
-    const double *K, *D;       /* 4       Cartesian laws */
-    const double *D_null;      /* n*n     complete_control* */
-    double k_s, m_threshold, eps, lam; /* complete_control*; lam also operational_space_control */
-    const double *friction;    /* n       operational_space_control: the joint friction b it compensates */
+    int controller;            /* code of the robot's controller table (0: none, tau = 0) */
+    /* The controllers' inputs, each read by the law whose spec input has this
+     * name (friction: the input b); sim_run refuses a NULL one the selected law takes. */
+    const double *q_d;         /* n       joint target */
+    const double *K_p, *K_d;   /* n*n     joint gains (row-major) */
+    const double *x_d;         /* 2       TCP target */
+    const double *K, *D;       /* 4       Cartesian gains */
+    const double *D_null;      /* n*n     nullspace damping */
+    double k_s, m_threshold, eps, lam; /* singularity avoidance, regularisers */
+    const double *friction;    /* n       b: the joint friction a law compensates */
     const double *K_I;         /* n*n observer gain, or NULL for no observer */
     int wall_enabled;
     double wall_point[2], wall_normal[2]; /* free space: (x - point) . normal >= 0; unit normal */
@@ -69,18 +62,26 @@ typedef struct {
     double *tau_hat;           /* n  observer estimate at t_k: updated with the measurement at t_k and the
                                       torque of [t_k-1, t_k] (0 without observer) */
     /* derived by sim_outputs: */
-    double *tau_task;          /* n  the law without its nullspace torque (complete_control*: cartesian_impedance;
-                                      operational_space_control: D_null = 0); = tau otherwise */
+    double *tau_task;          /* n  the law's task part (the manifest's controller "task": e.g. complete_control*:
+                                      cartesian_impedance; operational_space_control: D_null = 0); = tau otherwise */
     double *tau_contact;       /* n  J^T F of the wall at the true state */
     double *tau_friction;      /* n  -D dq */
     double *pose;              /* 3  x, y, phi of the TCP */
     double *tcp_velocity;      /* 3  J dq */
     double *contact_force;     /* 2  F of the wall */
     double *penetration;       /* 1  depth behind the wall (m), 0 in free space */
-    double *manipulability;    /* 2  exact sqrt(det(Jt Jt^T)), report l1 l2 |sin q2| */
+    double *manipulability;    /* 2  exact sqrt(det(Jt Jt^T)), report l1 l2 |sin q2| (NaN where not generated) */
 } sim_record;
 
 int sim_dof(void);
+int sim_param_count(void);      /* length of sim_config.params */
+
+/* The controller table the loop was compiled with: codes 0 .. count - 1; the
+ * name of a code and its inputs in call order, space-separated ("" for none;
+ * NULL beyond the table). */
+int sim_controller_count(void);
+const char *sim_controller_name(int code);
+const char *sim_controller_inputs(int code);
 
 /* Runs the scenario from (q0, dq0) and fills rec. Returns enum sim_status;
  * *rows gets the rows written (n_steps + 1 on success, fewer on failure, the

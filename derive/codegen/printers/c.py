@@ -5,6 +5,7 @@ calls through PREFIX_SIN / _COS / _SQRT / _FABS (sinf ... in float builds), so
 a float build never promotes to double. Integer powers become products,
 x^-1 a division, x^(1/2) a square root: no pow() in the generated code.
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -14,7 +15,7 @@ from sympy.printing.precedence import PRECEDENCE, precedence
 from .literals import real_literal
 from .shared import SharedPrinting
 
-MAX_PRODUCT_POWER = 4       # x^k for |k| <= 4 as a product; beyond that a pow() call
+MAX_PRODUCT_POWER = 4  # x^k for |k| <= 4 as a product; beyond that a pow() call
 
 
 class CPrinter(SharedPrinting, C99CodePrinter):
@@ -69,7 +70,7 @@ class CPrinter(SharedPrinting, C99CodePrinter):
         if exp == -sp.S.Half:
             return f"{self._literal(1)}/{self.macro}_SQRT({self._print(base)})"
         if exp.is_Rational and exp.q == 2 and abs(exp.p) <= 2 * MAX_PRODUCT_POWER + 1:
-            k = (abs(int(exp.p)) - 1) // 2       # x^(k + 1/2) = x^k sqrt(x)
+            k = (abs(int(exp.p)) - 1) // 2  # x^(k + 1/2) = x^k sqrt(x)
             root = f"{self.macro}_SQRT({self._print(base)})"
             text = f"{self._product(b, k)}*{root}"
             return f"{self._literal(1)}/({text})" if exp < 0 else f"({text})"

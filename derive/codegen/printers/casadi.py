@@ -1,4 +1,5 @@
 """CasADi printer: Python source building SX expressions."""
+
 from __future__ import annotations
 
 import sympy as sp

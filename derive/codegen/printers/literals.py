@@ -1,5 +1,6 @@
 """Real literals shared by every printer: the shortest decimal that rounds
 back to the same double (repr), so printed constants are exact to the last bit."""
+
 from __future__ import annotations
 
 import math

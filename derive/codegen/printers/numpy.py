@@ -1,4 +1,5 @@
 """numpy printer: element-wise expressions over arrays of any batch shape."""
+
 from __future__ import annotations
 
 import sympy as sp
@@ -15,7 +16,7 @@ class NumpyPrinter(SharedPrinting, _SympyNumPyPrinter):
 
     def _print_Pow(self, expr, rational=False):
         if expr.exp.is_Integer:
-            base = self.parenthesize(expr.base, 60)     # above ** precedence: always bracket compound bases
+            base = self.parenthesize(expr.base, 60)  # above ** precedence: always bracket compound bases
             exp = int(expr.exp)
             return f"{base}**{exp}" if exp > 0 else f"1.0/{base}**{-exp}" if exp < -1 else f"1.0/{base}"
         if expr.exp == sp.S.Half:

@@ -4,6 +4,7 @@ Each printer mixes this in before its SymPy base class and supplies
 ``_select(cond, then, otherwise)``, its target's spelling of a conditional;
 the C printer also overrides ``_literal`` with its scalar-type macro.
 """
+
 from __future__ import annotations
 
 import sympy as sp

@@ -14,6 +14,7 @@ Two files per robot, printed from the spec and nothing else:
 
 Adding a function to the spec adds it here; nothing downstream lists them.
 """
+
 from __future__ import annotations
 
 import json
@@ -36,8 +37,15 @@ def unit_of(doc: str) -> str:
 
 
 def _arg(arg: Arg) -> dict:
-    return {"name": arg.name, "shape": list(arg.shape), "size": arg.size, "unit": unit_of(arg.doc),
-            "doc": arg.doc, "labels": list(arg.labels), "in_state": arg.in_state}
+    return {
+        "name": arg.name,
+        "shape": list(arg.shape),
+        "size": arg.size,
+        "unit": unit_of(arg.doc),
+        "doc": arg.doc,
+        "labels": list(arg.labels),
+        "in_state": arg.in_state,
+    }
 
 
 def _function(module: ModuleSpec, fn: FunctionSpec, sincos: set[str], c_context: dict) -> dict:
@@ -68,11 +76,19 @@ def param_layout(module: ModuleSpec) -> list[dict]:
     out, offset = [], 0
     for group, fields in groups.items():
         scalar = fields[0].index is None
-        out.append({"name": group, "offset": offset, "count": len(fields), "scalar": scalar,
-                    "doc": docs[group], "unit": unit_of(docs[group]),
-                    "symbols": [f.symbol.name for f in fields],
-                    "values": [float(f.value) for f in fields],
-                    "exact": [str(f.value) for f in fields]})
+        out.append(
+            {
+                "name": group,
+                "offset": offset,
+                "count": len(fields),
+                "scalar": scalar,
+                "doc": docs[group],
+                "unit": unit_of(docs[group]),
+                "symbols": [f.symbol.name for f in fields],
+                "values": [float(f.value) for f in fields],
+                "exact": [str(f.value) for f in fields],
+            }
+        )
         offset += len(fields)
     return out
 
@@ -93,8 +109,15 @@ def controllers(module: ModuleSpec) -> list[dict]:
     for fn in module.functions:
         if fn.controller:
             task = None if fn.task is None else {"function": fn.task[0], "zero": list(fn.task[1])}
-            table.append({"code": len(table), "name": fn.name, "function": fn.name,
-                          "inputs": [a.name for a in fn.inputs], "task": task})
+            table.append(
+                {
+                    "code": len(table),
+                    "name": fn.name,
+                    "function": fn.name,
+                    "inputs": [a.name for a in fn.inputs],
+                    "task": task,
+                }
+            )
     return table
 
 
@@ -121,14 +144,26 @@ def manifest(module: ModuleSpec, c_context: dict) -> dict:
         "dof": module.n,
         "source": module.source,
         "files": {
-            "c_header": f"c/{r}.h", "c_source": f"c/{r}.c", "c_batch_header": f"c/{r}_batch.h",
-            "c_batch_source": f"c/{r}_batch.c", "c_check": f"c/{r}_check.c", "c_api_header": f"c/{r}_api.h",
-            "numpy": f"python/{r}.py", "bindings": f"python/{r}_c.py", "casadi": f"casadi/{r}_casadi.py",
+            "c_header": f"c/{r}.h",
+            "c_source": f"c/{r}.c",
+            "c_batch_header": f"c/{r}_batch.h",
+            "c_batch_source": f"c/{r}_batch.c",
+            "c_check": f"c/{r}_check.c",
+            "c_api_header": f"c/{r}_api.h",
+            "numpy": f"python/{r}.py",
+            "bindings": f"python/{r}_c.py",
+            "casadi": f"casadi/{r}_casadi.py",
             "casadi_functions": f"casadi/{r}",
         },
-        "c": {"real": f"{r}_real", "real_macro": f"{r.upper()}_REAL", "fold_macro": f"{r.upper()}_FOLD_PARAMS",
-              "params": f"{r}_params", "observer_state": f"{r}_observer_state",
-              "params_default": f"{r}_params_default", "dof_macro": f"{r.upper()}_DOF"},
+        "c": {
+            "real": f"{r}_real",
+            "real_macro": f"{r.upper()}_REAL",
+            "fold_macro": f"{r.upper()}_FOLD_PARAMS",
+            "params": f"{r}_params",
+            "observer_state": f"{r}_observer_state",
+            "params_default": f"{r}_params_default",
+            "dof_macro": f"{r.upper()}_DOF",
+        },
         "params": param_layout(module),
         "param_count": len(module.params),
         "observer_state": observer_state(module),
@@ -155,15 +190,27 @@ def context(module: ModuleSpec, c_context: dict) -> dict:
     for c in data["controllers"][1:]:
         table.append(f"X({c['code']}, {c['name']}, {c['name'].upper()})")
         args.append((f"CONTROLLER_ARGS_{c['name']}(X)", [f"X({a})" for a in c["inputs"]]))
-    tasks = [(f"X({c['name']}, {c['task']['function']})",
-              f"{macro}_CONTROLLER_TASK_ZERO_{c['name']}(X)", [f"X({z})" for z in c["task"]["zero"]])
-             for c in data["controllers"][1:] if c["task"]]
+    tasks = [
+        (
+            f"X({c['name']}, {c['task']['function']})",
+            f"{macro}_CONTROLLER_TASK_ZERO_{c['name']}(X)",
+            [f"X({z})" for z in c["task"]["zero"]],
+        )
+        for c in data["controllers"][1:]
+        if c["task"]
+    ]
     return {
-        "robot": module.robot, "macro": macro, "source": module.source, "dof": str(module.n),
+        "robot": module.robot,
+        "macro": macro,
+        "source": module.source,
+        "dof": str(module.n),
         "param_count": str(data["param_count"]),
-        "param_arrays": arrays, "param_scalars": scalars,
-        "functions": functions, "sincos_functions": sc,
-        "controllers": table, "controller_count": str(len(data["controllers"])),
+        "param_arrays": arrays,
+        "param_scalars": scalars,
+        "functions": functions,
+        "sincos_functions": sc,
+        "controllers": table,
+        "controller_count": str(len(data["controllers"])),
         "controller_args": args,
         "controller_tasks": tasks,
     }

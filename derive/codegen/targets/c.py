@@ -6,6 +6,7 @@ values folded in as constants before CSE. All used inputs are loaded into
 named locals first and outputs are written last, so an output array may alias
 an input and the observer state is updated in place safely.
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -34,7 +35,7 @@ def _c_size(arg: Arg) -> int:
 def _label_lines(arg: Arg) -> list[str]:
     per_line = arg.shape[1] if len(arg.shape) == 2 else LABELS_PER_LINE
     items = [f"[{i}] {label}" for i, label in enumerate(arg.labels)]
-    return ["  ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
+    return ["  ".join(items[i : i + per_line]) for i in range(0, len(items), per_line)]
 
 
 def _trig_text(lowered: Lowered) -> str:
@@ -45,7 +46,11 @@ def _trig_text(lowered: Lowered) -> str:
         return f"{given}; {lowered.calls} further sin/cos argument{'s' if lowered.calls > 1 else ''} from libm"
     if lowered.calls == 0:
         return "none"
-    how = "sin/cos of each joint angle, sums by angle addition" if lowered.trig == "joint" else "sin/cos of the angle sums"
+    how = (
+        "sin/cos of each joint angle, sums by angle addition"
+        if lowered.trig == "joint"
+        else "sin/cos of the angle sums"
+    )
     return f"{lowered.calls} sin/cos argument{'s' if lowered.calls > 1 else ''} ({how})"
 
 
@@ -100,9 +105,11 @@ class CFunctionPrinter:
             lines.extend(f"          {line}" for line in _label_lines(arg))
         for reg in fn.regularisers:
             lines.append(f"regularised by {reg.arg}: {reg.how}")
-        lines.append(f"ops: {with_params.ops} with parameters from p, {folded.ops} with {self.macro}_FOLD_PARAMS "
-                     f"(SymPy count_ops after CSE); {with_params.printed_ops} / {folded.printed_ops} "
-                     f"counting each literal once, as printed")
+        lines.append(
+            f"ops: {with_params.ops} with parameters from p, {folded.ops} with {self.macro}_FOLD_PARAMS "
+            f"(SymPy count_ops after CSE); {with_params.printed_ops} / {folded.printed_ops} "
+            f"counting each literal once, as printed"
+        )
         trig = _trig_text(with_params)
         folded_trig = _trig_text(folded)
         lines.append(f"trig: {trig}" if trig == folded_trig else f"trig: {trig}; folded: {folded_trig}")
@@ -172,8 +179,9 @@ def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
     chunk_in = {a.name: f"{a.name}_in" for a in chunked_inputs}
     chunk_out = {a.name: f"{a.name}_chunk" for a in fn.outputs}
     local = f"{STATE_ARG}_k"
-    clashes = sorted(names & (set(CHUNK_LOCALS) | set(own.values()) | set(chunk_in.values())
-                              | set(chunk_out.values()) | {local}))
+    clashes = sorted(
+        names & (set(CHUNK_LOCALS) | set(own.values()) | set(chunk_in.values()) | set(chunk_out.values()) | {local})
+    )
     if clashes:
         raise ValueError(f"{fn.name}: argument names {clashes} clash with the batch loop's locals")
     decls = [f"{cp.real} {chunk_in[a.name]}[{a.size}][{cp.macro}_BATCH_CHUNK];" for a in chunked_inputs]
@@ -183,7 +191,7 @@ def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
     for arg in fn.inputs:
         if arg.in_state:
             continue
-        if arg.is_scalar:                       # count consecutive values: unit stride already
+        if arg.is_scalar:  # count consecutive values: unit stride already
             call.append(f"{arg.name}[start + k]")
             continue
         state.append(f"{cp.real} {own[arg.name]}[{arg.size}];")
@@ -192,8 +200,12 @@ def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
     call.append("p")
     if fn.uses_state:
         state.append(f"{cp.prefix}_observer_state {local};")
-        state.extend(f"{local}.{a.name}[{e}] = {chunk_in[a.name]}[{e}][k];"
-                     for a in chunked_inputs if a.in_state for e in range(a.size))
+        state.extend(
+            f"{local}.{a.name}[{e}] = {chunk_in[a.name]}[{e}][k];"
+            for a in chunked_inputs
+            if a.in_state
+            for e in range(a.size)
+        )
         call.append(f"&{local}")
         results = {a.name: f"{local}.{a.name}" for a in fn.outputs}
     else:
@@ -201,7 +213,9 @@ def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
         call.extend(own[a.name] for a in fn.outputs)
         results = {a.name: own[a.name] for a in fn.outputs}
     state.append(f"{cp.prefix}_{fn.name}({', '.join(call)});")
-    state.extend(f"{chunk_out[a.name]}[{e}][k] = {results[a.name]}[{e}];" for a in fn.outputs for e in range(_c_size(a)))
+    state.extend(
+        f"{chunk_out[a.name]}[{e}][k] = {results[a.name]}[{e}];" for a in fn.outputs for e in range(_c_size(a))
+    )
     copy = [f"{_caller_entry(a, e)} = {chunk_out[a.name]}[{e}][k];" for a in fn.outputs for e in range(_c_size(a))]
     return {"chunk_decls": decls, "chunk_load": load, "chunk_state": state, "chunk_copy": copy}
 
@@ -239,12 +253,14 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
             for arg in fn.outputs:
                 batch_params.append(f"{cp.real} *{arg.name}")
                 batch_calls.append(f"{arg.name} + {_c_size(arg)} * i")
-        functions.append({
-            **_function_entry(cp, fn, with_params, folded),
-            "batch_prototype": f"void {cp.prefix}_{fn.name}_batch({', '.join(batch_params)})",
-            "batch_call": f"{cp.prefix}_{fn.name}({', '.join(batch_calls)});",
-            **chunked_batch(cp, fn),
-        })
+        functions.append(
+            {
+                **_function_entry(cp, fn, with_params, folded),
+                "batch_prototype": f"void {cp.prefix}_{fn.name}_batch({', '.join(batch_params)})",
+                "batch_call": f"{cp.prefix}_{fn.name}({', '.join(batch_calls)});",
+                **chunked_batch(cp, fn),
+            }
+        )
     sincos = []
     for fn, variant in sincos_functions(module):
         with_params, folded = lowered[fn.name]
@@ -263,10 +279,12 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
         "source": module.source,
         "dof": str(n),
         "param_fields": [f"{cp.real} {group}[{n}];   /* {doc} */" for group, doc in module.param_groups]
-                        + [f"{cp.real} gravity;     /* g0 (m/s^2), along -y */"],
+        + [f"{cp.real} gravity;     /* g0 (m/s^2), along -y */"],
         "param_defaults": defaults,
-        "state_fields": [f"{cp.real} sigma[{n}];    /* p(0) + integral of (tau + C^T dq - g + tau_hat) dt (N m s) */",
-                         f"{cp.real} tau_hat[{n}];  /* external torque estimate (N m) */"],
+        "state_fields": [
+            f"{cp.real} sigma[{n}];    /* p(0) + integral of (tau + C^T dq - g + tau_hat) dt (N m s) */",
+            f"{cp.real} tau_hat[{n}];  /* external torque estimate (N m) */",
+        ],
         "functions": functions,
         "sincos_functions": sincos,
         "checks": check_context(module),
@@ -278,8 +296,11 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
 # How the robustness checker samples each input (see templates/c/check.c.j2).
 CHECK_KIND = {
     "q": "CHECK_ANGLE",
-    "lam": "CHECK_REGULARISER", "eps": "CHECK_REGULARISER",
-    "k_s": "CHECK_POSITIVE", "m_threshold": "CHECK_THRESHOLD", "dt": "CHECK_STEP",
+    "lam": "CHECK_REGULARISER",
+    "eps": "CHECK_REGULARISER",
+    "k_s": "CHECK_POSITIVE",
+    "m_threshold": "CHECK_THRESHOLD",
+    "dt": "CHECK_STEP",
 }
 
 
@@ -290,7 +311,7 @@ def check_context(module: ModuleSpec) -> list[dict]:
     variants = [variant for _, variant in sincos_functions(module)]
     for fn in list(module.functions) + variants:
         decls, fills, checks, call = [], [], [], []
-        derived = []                    # _sc variants: sin_q, cos_q from the sampled q (a matching pair)
+        derived = []  # _sc variants: sin_q, cos_q from the sampled q (a matching pair)
         for arg in fn.inputs:
             kind = CHECK_KIND.get(arg.name, "CHECK_BOUNDED")
             if arg.in_state:
@@ -298,7 +319,9 @@ def check_context(module: ModuleSpec) -> list[dict]:
                 continue
             decls.append(f"{cp.real} {arg.name}[{max(arg.size, 1)}];")
             if arg.name in ("sin_q", "cos_q"):
-                derived.append(f"for (j = 0; j < {arg.size}; ++j) {arg.name}[j] = ({cp.real}){arg.name[:3]}((double)q[j]);")
+                derived.append(
+                    f"for (j = 0; j < {arg.size}; ++j) {arg.name}[j] = ({cp.real}){arg.name[:3]}((double)q[j]);"
+                )
             else:
                 fills.append(f"fill(&rng, {arg.name}, {max(arg.size, 1)}, {kind}, &nonfinite);")
             call.append(f"{arg.name}[0]" if arg.is_scalar else arg.name)
@@ -315,7 +338,14 @@ def check_context(module: ModuleSpec) -> list[dict]:
                 decls.append(f"{cp.real} {arg.name}[{_c_size(arg)}];")
                 call.append(arg.name)
                 checks.append(f"bad += check_finite({arg.name}, {_c_size(arg)});")
-        out.append({"name": f"{cp.prefix}_{fn.name}", "decls": decls, "fills": fills,
-                    "call": f"{cp.prefix}_{fn.name}({', '.join(call)});", "checks": checks,
-                    "uses_state": fn.uses_state})
+        out.append(
+            {
+                "name": f"{cp.prefix}_{fn.name}",
+                "decls": decls,
+                "fills": fills,
+                "call": f"{cp.prefix}_{fn.name}({', '.join(call)});",
+                "checks": checks,
+                "uses_state": fn.uses_state,
+            }
+        )
     return out

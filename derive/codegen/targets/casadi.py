@@ -5,6 +5,7 @@ Inputs are the spec's inputs followed by ``params`` (the robot parameters as
 one vector: l1..ln, m1..mn, r1..rn, I1..In, g0), since CasADi functions have
 no default arguments; the module's PARAMS_DEFAULT holds the robot file's values.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -55,8 +56,10 @@ def _body(fn: FunctionSpec, lowered: Lowered, module: ModuleSpec, printer: Casad
     # An updated state keeps its name with _next: CasADi needs distinct IO names.
     input_names = {a.name for a in fn.inputs}
     names_out = ", ".join(f'"{a.name}_next"' if a.name in input_names else f'"{a.name}"' for a in fn.outputs)
-    lines.append(f'return casadi.Function("{fn.name}", [{", ".join(a.name for a in fn.inputs)}, params], '
-                 f'[{", ".join(outs)}], [{names_in}], [{names_out}], {{"cse": True}})')
+    lines.append(
+        f'return casadi.Function("{fn.name}", [{", ".join(a.name for a in fn.inputs)}, params], '
+        f'[{", ".join(outs)}], [{names_in}], [{names_out}], {{"cse": True}})'
+    )
     return lines
 
 
@@ -68,8 +71,10 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
         "dof": str(module.n),
         "param_names": ", ".join(f'"{f.symbol.name}"' for f in module.params),
         "param_defaults": ", ".join(real_literal(f.value) for f in module.params),
-        "functions": [{"name": fn.name, "doc": fn.doc, "body": _body(fn, lowered[fn.name][0], module, printer)}
-                      for fn in module.functions],
+        "functions": [
+            {"name": fn.name, "doc": fn.doc, "body": _body(fn, lowered[fn.name][0], module, printer)}
+            for fn in module.functions
+        ],
     }
 
 

@@ -5,6 +5,7 @@ core or (..., core), outputs (..., core); robot parameters as the keyword
 ``params`` defaulting to the robot file's values; regularisers defaulted and
 warned about when zero.
 """
+
 from __future__ import annotations
 
 import sympy as sp
@@ -13,6 +14,7 @@ from ..cse import Lowered
 from ..printers.literals import real_literal
 from ..printers.numpy import NumpyPrinter
 from ..spec import Arg, FunctionSpec, ModuleSpec
+from .api import cdef
 
 TEMPLATES = (
     ("python/module.py.j2", "python/{robot}.py"),
@@ -80,8 +82,9 @@ def _bindings_body(fn: FunctionSpec, robot: str) -> list[str]:
         for a in fn.outputs:
             lines.append(f"{a.name} = numpy.empty(batch + {_shape(a)}, dtype=self.dtype)")
         outputs = [a.name for a in fn.outputs]
-        lines.append(f"self._call(self.lib.{robot}_{fn.name}_batch, batch, {_tuple(inputs)}, params, "
-                     f"{_tuple(outputs)}, False)")
+        lines.append(
+            f"self._call(self.lib.{robot}_{fn.name}_batch, batch, {_tuple(inputs)}, params, {_tuple(outputs)}, False)"
+        )
     lines.append(f"return {', '.join(outputs)}")
     return lines
 
@@ -108,28 +111,33 @@ def _numpy_body(fn: FunctionSpec, lowered: Lowered, module: ModuleSpec, printer:
 
 def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]], c_context: dict) -> dict:
     """Template context of both modules. ``c_context`` is the C target's context for the same
-    module: the bindings' cffi declarations are its printed structs and prototypes, taken as
-    they are rather than printed (and the C bodies lowered) a second time."""
+    module: the bindings' cffi declarations are the manifest's "cdef" (api.cdef), made of its printed
+    structs and prototypes, taken as they are rather than printed (and the C bodies lowered) a second time."""
     printer = NumpyPrinter()
     functions = []
     for fn in module.functions:
         with_params, _ = lowered[fn.name]
-        functions.append({
-            "name": fn.name,
-            "signature": _signature(fn),
-            "summary": fn.doc,
-            "docstring": _docstring(fn),
-            "checks": [f"{arg.name} = _as_input({arg.name}, {_shape(arg)}, {fn.name!r}, {arg.name!r})" for arg in fn.inputs]
-                      + [f"params = _as_params(params, {fn.name!r})"],
-            "warnings": [f"_warn_if_zero({r.arg}, {fn.name!r}, {r.arg!r})" for r in fn.regularisers],
-            "batch": f"batch = _batch_shape({fn.name!r}, "
-                     + "".join(f"({a.name!r}, {a.name}, {len(a.shape)}), " for a in fn.inputs) + "*_params_batch(params))",
-            "body": _numpy_body(fn, with_params, module, printer),
-            "returns": ", ".join(arg.name for arg in fn.outputs),
-            "bindings_body": _bindings_body(fn, module.robot),
-            "call": ", ".join([a.name for a in fn.inputs] + ["params=params"]),
-        })
-    params = {group: [] for group, _ in module.param_groups}
+        functions.append(
+            {
+                "name": fn.name,
+                "signature": _signature(fn),
+                "summary": fn.doc,
+                "docstring": _docstring(fn),
+                "checks": [
+                    f"{arg.name} = _as_input({arg.name}, {_shape(arg)}, {fn.name!r}, {arg.name!r})" for arg in fn.inputs
+                ]
+                + [f"params = _as_params(params, {fn.name!r})"],
+                "warnings": [f"_warn_if_zero({r.arg}, {fn.name!r}, {r.arg!r})" for r in fn.regularisers],
+                "batch": f"batch = _batch_shape({fn.name!r}, "
+                + "".join(f"({a.name!r}, {a.name}, {len(a.shape)}), " for a in fn.inputs)
+                + "*_params_batch(params))",
+                "body": _numpy_body(fn, with_params, module, printer),
+                "returns": ", ".join(arg.name for arg in fn.outputs),
+                "bindings_body": _bindings_body(fn, module.robot),
+                "call": ", ".join([a.name for a in fn.inputs] + ["params=params"]),
+            }
+        )
+    params: dict[str, list[str]] = {group: [] for group, _ in module.param_groups}
     gravity = None
     for f in module.params:
         if f.index is None:
@@ -140,12 +148,8 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]], c_c
         "robot": module.robot,
         "source": module.source,
         "dof": str(module.n),
-        "param_defaults": [f"{group}={_tuple(values)}" for group, values in params.items()]
-                          + [f"gravity={gravity}"],
+        "param_defaults": [f"{group}={_tuple(values)}" for group, values in params.items()] + [f"gravity={gravity}"],
         "param_groups": [group for group, _ in module.param_groups],
         "functions": functions,
-        "cdef_params": c_context["param_fields"],
-        "cdef_state": c_context["state_fields"],
-        "cdef_functions": [f["prototype"] + ";" for f in c_context["functions"]]
-                          + [f["batch_prototype"] + ";" for f in c_context["functions"]],
+        "cdef": cdef(module, c_context),
     }
