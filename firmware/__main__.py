@@ -2,11 +2,12 @@
 the generated controller of a robot built for a Cortex-M4F, run under QEMU on a recorded closed loop
 and compared with the host's double precision (the `make firmware` check).
 
-Without options: the report's arm from generated/, Task 10's wall run, build/firmware/. With --robot
-and --generated: a robot generated into DIR (python -m derive --robot FILE --out DIR), its scenario
-(a run with the momentum observer, K_I), built into B; nothing outside B is written. The build runs
-the make rules of mk/firmware.mk (the ARM toolchain and QEMU: .ci/apt-packages.txt), so it needs a
-source checkout of armgen.
+Without options, in a checkout: `make firmware` (the report's arm from generated/, Task 10's wall run,
+build/firmware/). Otherwise the rules of firmware/build.mk run directly: the robot from DIR (default:
+where the simulator finds or generates it, sim/api.py), the scenario S (a run with the momentum
+observer, K_I; default: Task 10's wall run, for the report's arm), built into B (default:
+<build root>/firmware/<robot>, see armgen/paths.py); nothing outside B and the caches is written.
+Needs make, the ARM toolchain and QEMU (.ci/apt-packages.txt).
 """
 
 from __future__ import annotations
@@ -17,22 +18,43 @@ import sys
 from pathlib import Path
 
 from armgen.cli import SCHEMA_HINT
-from armgen.paths import CHECKOUT
+from armgen.paths import CHECKOUT, build_root, resource
+
+FIRMWARE_SOURCES = Path(__file__).resolve().parent
+DEFAULT_SCENARIO = "firmware/scenarios/task10_wall_complete_control.yaml"
 
 
 def make_command(args) -> list[str]:
-    cmd = ["make", "-C", str(CHECKOUT), "--no-print-directory", "firmware"]
-    if args.robot:
-        cmd.append(f"ROBOT={Path(args.robot).resolve()}")
-    if args.generated:
-        cmd.append(f"FW_GEN_DIR={Path(args.generated).resolve() / 'c'}")
-    if args.scenario:
-        cmd.append(f"FW_SCENARIO={Path(args.scenario).resolve()}")
-    if args.build:
-        cmd.append(f"FW_BUILD={Path(args.build).resolve()}")
-    if args.max_steps is not None:
-        cmd.append(f"FW_MAX_STEPS={args.max_steps}")
-    return cmd
+    """The make invocation for these options (raises ValueError with one line on a bad robot file)."""
+    from derive.robot import RobotFileError, load_robot
+    from sim.api import GeneratedCodeError, generated_folder
+
+    if CHECKOUT is not None and not (args.robot or args.generated or args.scenario or args.build):
+        cmd = ["make", "-C", str(CHECKOUT), "--no-print-directory", "firmware"]
+        return cmd + ([f"FW_MAX_STEPS={args.max_steps}"] if args.max_steps is not None else [])
+    robot_file = Path(args.robot) if args.robot else resource("robots/planar3.yaml")
+    try:
+        robot = load_robot(robot_file)
+        generated = Path(args.generated) if args.generated else generated_folder(robot)
+    except (RobotFileError, GeneratedCodeError) as exc:
+        raise ValueError(str(exc)) from None
+    scenario = Path(args.scenario) if args.scenario else resource(DEFAULT_SCENARIO)
+    build = Path(args.build) if args.build else build_root() / "firmware" / robot.name
+    cmd = [
+        "make",
+        "-f",
+        str(FIRMWARE_SOURCES / "build.mk"),
+        "--no-print-directory",
+        "firmware",
+        f"FW_SRC={FIRMWARE_SOURCES}",
+        f"PY={sys.executable}",
+        f"FW_ROBOT={robot.name}",
+        f"FW_ROBOT_FILE={robot_file.resolve()}",
+        f"FW_GEN_DIR={generated.resolve() / 'c'}",
+        f"FW_BUILD={build.resolve()}",
+        f"FW_SCENARIO={scenario.resolve()}",
+    ]
+    return cmd + ([f"FW_MAX_STEPS={args.max_steps}"] if args.max_steps is not None else [])
 
 
 def main(argv=None, prog: str = "python -m firmware") -> int:
@@ -43,25 +65,19 @@ def main(argv=None, prog: str = "python -m firmware") -> int:
     ap.add_argument(
         "--generated",
         metavar="DIR",
-        help="folder the robot was generated into (default: generated/, "
-        "or build/robots/<name>/ for another --robot, generated there first)",
+        help="folder the robot was generated into (python -m derive "
+        "--robot FILE --out DIR; default: where the simulator finds or generates it)",
     )
     ap.add_argument("--scenario", metavar="S", help="the recorded run (default: Task 10's wall run)")
-    ap.add_argument("--build", metavar="B", help="build folder (default: build/firmware)")
+    ap.add_argument("--build", metavar="B", help="build folder")
     ap.add_argument("--max-steps", type=int, help="recorded controller steps (default 401)")
     ap.add_argument("--print", action="store_true", help="print the make command, run nothing")
     args = ap.parse_args(argv)
-    if args.generated and not args.robot:
-        print("error: --generated: give the robot file too (--robot FILE)", file=sys.stderr)
+    try:
+        cmd = make_command(args)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
-    if CHECKOUT is None:
-        print(
-            "error: firmware: the build uses the make rules of a source checkout (mk/firmware.mk), which an "
-            "installed armgen does not hold; run it from a clone of the repository",
-            file=sys.stderr,
-        )
-        return 2
-    cmd = make_command(args)
     if args.print:
         print(" ".join(cmd))
         return 0

@@ -192,3 +192,17 @@ def test_every_package_of_the_checkout_is_in_the_wheel(installed):
     )
     missing = [p for p in packages if not (site / p / "__init__.py").is_file()]
     assert missing == []
+
+
+def test_installed_firmware_check_runs_from_the_package(installed):
+    """`armgen firmware` of an installed armgen, from an unrelated directory: the report's arm generated
+    into the build cache, its recorded run built for the Cortex-M4F with the package's own driver sources
+    and make rules (firmware/build.mk), run under QEMU and matched with the host; everything it writes is
+    under $ARMGEN_BUILD (a driver file or template missing from the wheel fails the build)."""
+    site, _, env, cwd = installed
+    proc = _armgen(installed, "firmware", "--max-steps", "51", check=False)
+    assert proc.returncode == 0, (proc.stdout[-2000:], proc.stderr[-2000:])
+    assert "firmware check passed" in proc.stdout
+    figures = Path(env["ARMGEN_BUILD"]) / "firmware" / "arm3" / "figures.json"
+    assert json.loads(figures.read_text(encoding="utf-8"))["ok"] is True
+    assert sorted(p.name for p in cwd.iterdir()) == []
