@@ -11,14 +11,22 @@ here runs inside the loop.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
 
 from derive.gain_design import damping_sqrt_design, damping_symmetric_design
 
-from .scenario import CARTESIAN_CONTROLLERS, Controller, DampingDesign, Scenario, ScenarioError
+from .scenario import (
+    CARTESIAN_CONTROLLERS,
+    GAIN_INPUTS,
+    INPUT_KEYS,
+    Controller,
+    DampingDesign,
+    Scenario,
+    ScenarioError,
+)
 
 DESIGNS = {"sqrt_damping": damping_sqrt_design, "symmetric_damping": damping_symmetric_design}
 
@@ -110,11 +118,77 @@ class DampingTerm:
     gain: np.ndarray  # the gain as given (for the largest value that passes)
 
 
+# The laws whose damping terms are written out below (readable expressions in the messages); any other
+# controller of the manifest gets them from its generated function (law_damping_terms).
+KNOWN_DAMPING_LAWS = (
+    "gravity_compensation", "joint_pd", "joint_pd_uncompensated", "cartesian_impedance", "complete_control",
+    "complete_control_static", "complete_control_report", "operational_space_control",
+)  # fmt: skip
+# Central differences are exact for the laws' dq-dependence (affine in dq, plus C(q, dq) dq and
+# Jdot(q, dq) dq, quadratic, whose contributions cancel): a unit step keeps rounding smallest.
+_DQ_STEP = 1.0
+_NO_DAMPING = 1e-12  # relative: a gain's term below it is rounding, not damping
+
+
+def law_damping(model, gains: ResolvedGains, q, only: str | None) -> np.ndarray:
+    """-d tau/d dq at (q, dq = 0) of the generated law gains.controller, with every gain input other
+    than `only` (GAIN_INPUTS) set to zero; other inputs as resolved (b: the friction it compensates)."""
+    fn = model.functions[gains.controller]
+    n = model.n
+
+    def value(arg: dict, dq):
+        name = arg["name"]
+        if name == "q":
+            return np.asarray(q, dtype=float)
+        if name == "dq":
+            return dq
+        if name in GAIN_INPUTS:
+            given = getattr(gains, name)
+            return given if name == only and given is not None else np.zeros(arg["shape"])
+        given = getattr(gains, INPUT_KEYS.get(name, name))
+        if given is None:
+            raise ValueError(f"{gains.controller}: input {name} has no value for the damping check")
+        return given
+
+    columns = []
+    for j in range(n):
+        step = np.zeros(n)
+        step[j] = _DQ_STEP
+        up = np.asarray(getattr(model, gains.controller)(*(value(a, step) for a in fn["inputs"])))
+        down = np.asarray(getattr(model, gains.controller)(*(value(a, -step) for a in fn["inputs"])))
+        columns.append(-(up - down) / (2 * _DQ_STEP))
+    return np.column_stack(columns)
+
+
+def law_damping_terms(model, gains: ResolvedGains, q) -> list[DampingTerm]:
+    """One term per gain input of the law: what that gain adds to -d tau/d dq (the others zero)."""
+    fn = model.functions[gains.controller]
+    gains_given = [
+        a["name"] for a in fn["inputs"] if a["name"] in GAIN_INPUTS and getattr(gains, a["name"]) is not None
+    ]
+    if not gains_given:
+        return []
+    base = law_damping(model, gains, q, None)
+    adds = {g: law_damping(model, gains, q, g) - base for g in gains_given}
+    # A gain acting on q only (K_p, K) adds nothing but rounding of the unit-step differences.
+    floor = _NO_DAMPING * (1.0 + max(float(np.max(np.abs(m))) for m in [base, *adds.values()]))
+    return [
+        DampingTerm(f"controller.{g}", f"(-d tau/d dq from {g})", m, np.asarray(getattr(gains, g)))
+        for g, m in adds.items()
+        if float(np.max(np.abs(m))) > floor
+    ]
+
+
 def damping_terms(scenario: Scenario, model, gains: ResolvedGains, q) -> list[DampingTerm]:
     """The held torque's damping terms at q, one per gain of the controller."""
     c = gains.controller
     terms = []
-    if c in ("joint_pd", "joint_pd_uncompensated"):
+    if c not in KNOWN_DAMPING_LAWS and c in getattr(model, "functions", {}):  # "none" has no function
+        if gains.friction is None:  # a law taking b compensates the plant's friction unless given (sim/run.py)
+            own = scenario.controller.friction
+            gains = replace(gains, friction=scenario.joint_damping if own is None else own)
+        terms = law_damping_terms(model, gains, q)
+    elif c in ("joint_pd", "joint_pd_uncompensated"):
         terms.append(DampingTerm("controller.K_d", "K_d", np.asarray(gains.K_d), np.asarray(gains.K_d)))
     elif c in CARTESIAN_CONTROLLERS:
         jt = np.asarray(model.jacobian(q))[:2]

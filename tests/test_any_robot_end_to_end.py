@@ -10,7 +10,8 @@ commands (``python -m derive --robot FILE --out DIR`` first):
 - ``python -m derive.bindings --out DIR`` builds the bindings' library beside them; they evaluate both
   new functions (oracles: 1/2 dq.M dq and -K_d dq + g from the bindings' own M and g, and the numpy module);
 - ``python -m sim run SCENARIO --generated DIR`` runs the new controller in the C loop (oracle: the
-  recorded torque is the numpy module's law at the measured state);
+  recorded torque is the numpy module's law at the measured state), and refuses a K_d beyond the sampled
+  damping limit in one line, the new law's damping read off its generated function;
 - ``make firmware ... FW_GEN_DIR=DIR/c`` records that run, builds the firmware, runs it under QEMU with the
   new controller as its step and the new model term among its calls, and matches the host within the bound;
 - the repository's tracked files (and generated/) are untouched: git status is the same before and after.
@@ -117,6 +118,14 @@ def test_a_fresh_robot_with_an_added_function_runs_everywhere_from_its_own_folde
     want = numpy_module.joint_damping_gravity(q_meas, dq_meas, K_D * np.eye(3))
     np.testing.assert_allclose(tau, want, rtol=1e-9, atol=1e-9)
     assert np.abs(dq_meas[-1]).max() < np.abs(dq_meas[0]).max()  # the damping law slows the arm
+
+    # the sampled damping limit is checked for the new law too (its K_d read off the generated function)
+    (tmp_path / "too_stiff.yaml").write_text(SCENARIO.replace(f"K_d: {K_D}", "K_d: 5000"), encoding="utf-8")
+    proc = subprocess.run([sys.executable, "-m", "sim", "run", str(tmp_path / "too_stiff.yaml"), "--generated",
+                           str(gen), "--out", str(tmp_path / "stiff")], cwd=ROOT, capture_output=True, text=True,
+                          env=extended_environment())  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "controller.K_d: breaks the sampled damping limit at q0" in proc.stderr, proc.stderr
 
     # firmware: recorded, built, run under QEMU, compared with the host
     build = tmp_path / "fw"
