@@ -476,7 +476,7 @@ def test_remove_and_make_clean_delete_only_the_manifests_files(tmp_path):
     write(rep, "other", {"other.txt": "z"})
     (rep / "mine.txt").write_text("user\n")
     copy = tmp_path / "copy"
-    for name in ("Makefile", "requirements.lock", ".ci/apt-packages.txt"):
+    for name in ("Makefile", "requirements.lock", ".ci/apt-packages.txt", "firmware/build.mk"):
         (copy / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / name, copy / name)
     shutil.copytree(ROOT / "mk", copy / "mk")
