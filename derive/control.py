@@ -46,6 +46,17 @@ def complete_control(tau_impedance, projector, d_null, dq, tau_avoid) -> sp.Matr
     return tau_impedance + nullspace_damping(projector, d_null, dq) + projector * tau_avoid
 
 
+def joint_pd_nullspace_damping(tau_pd, projector, d_null, dq) -> sp.Matrix:
+    """tau = -K_p (q - q_d) - K_d dq + g(q) - N D_null dq (Task 16 read in joint space).
+
+    Task 16 gives 3 x 3 joint gains K_p, K_d and a joint target q_d: this is the
+    joint PD of 2.2.1 with gravity compensation plus the nullspace damping of
+    2.5.3, the reading under which the report's Figure 3.22 description holds
+    (the Cartesian reading x_d = FK(q_d) is errata 12 and 13's).
+    """
+    return tau_pd + nullspace_damping(projector, d_null, dq)
+
+
 def operational_space_control(jt, jt_dot_dq, m, c_dq, g, friction_dq, x, dx, x_d, k_t, d_t, lam, tau_null) -> sp.Matrix:
     """tau = Jt^T Lambda (F - Jt' dq + Jt M^-1 (C dq + B dq)) + g + tau_null (extension, not in the report).
 

@@ -156,6 +156,10 @@ def derive_model(n: int, log=None) -> Model:
         e["cartesian_impedance"] = control.cartesian_impedance(jt, x, dx, k.x_d, k.k_t, k.d_t, g_)
         e["nullspace_damping"] = control.nullspace_damping(n_dyn, k.d_null, dq)
         e["nullspace_damping_static"] = control.nullspace_damping(n_static, k.d_null, dq)
+        e["joint_pd_nullspace_damping"] = control.joint_pd_nullspace_damping(e["joint_pd"], n_dyn, k.d_null, dq)
+        e["joint_pd_nullspace_damping_static"] = control.joint_pd_nullspace_damping(
+            e["joint_pd"], n_static, k.d_null, dq
+        )
         e["complete_control"] = control.complete_control(
             e["cartesian_impedance"], n_dyn, k.d_null, dq, e["singularity_avoidance"]
         )

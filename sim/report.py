@@ -18,7 +18,7 @@ from armgen.output import OutputFolder
 from armgen.paths import resource
 from armgen.templates import render
 
-from . import verdicts
+from . import friction, verdicts
 from .model import generated_model
 from .plots import save_figure, save_tcp_gap_figure
 from .run import Run, simulate
@@ -42,15 +42,24 @@ def _write_run(job) -> str:
     return scenario.name
 
 
-def write_run_outputs(runs: list[Run], out: Path, workers: int = FIGURE_WORKERS) -> None:
-    jobs = [(r.scenario, r.gains, r.trajectory.every(r.scenario.output_every), out / r.scenario.name) for r in runs]
+def _do(job):
+    fn, args = job
+    return fn(*args)
+
+
+def write_run_outputs(runs: list[Run], out: Path, workers: int = FIGURE_WORKERS, extra_jobs=()) -> None:
+    """Each run's CSV and figure, and extra_jobs ((function, args) pairs: the friction figures), in one pool."""
+    jobs = [
+        (_write_run, ((r.scenario, r.gains, r.trajectory.every(r.scenario.output_every), out / r.scenario.name),))
+        for r in runs
+    ] + list(extra_jobs)
     if workers > 1 and len(jobs) > 1:
         with multiprocessing.get_context("fork").Pool(workers) as pool:
-            for _ in pool.imap_unordered(_write_run, jobs):
+            for _ in pool.imap_unordered(_do, jobs):
                 pass
     else:
         for job in jobs:
-            _write_run(job)
+            _do(job)
 
 
 def write_task_figures(runs: list[Run], out: Path) -> dict[int, list[str]]:
@@ -70,11 +79,30 @@ def build_summary(runs: list[Run]) -> dict:
             by_task[r.scenario.task].append(r)
     ctx = verdicts.Context({r.scenario.name: r for r in runs}, generated_model)
     tasks = [verdicts.summarize(task, by_task[task], ctx).to_json() for task in sorted(by_task)]
+    kinds: dict[str, int] = {}
+    for t in tasks:
+        kinds[t["verdict"]] = kinds.get(t["verdict"], 0) + 1
     return {
         "tasks": tasks,
-        "matches": sum(t["verdict"] == "matches" for t in tasks),
-        "differs": sum(t["verdict"] == "differs" for t in tasks),
+        "matches": kinds.get("matches", 0),
+        "differs": kinds.get("differs", 0),
+        "verdict_counts": kinds,
+        "verdict_kinds": dict(getattr(verdicts.check, "VERDICT_KINDS", {})),
+        "task_verdict": verdicts.summary.TASK_VERDICT_RULE,
     }
+
+
+def add_friction(summary: dict, runs: list[Run], log=print) -> dict[int, friction.TaskSweep]:
+    """Run the friction sweep (sim/friction.py) and attach its parts: summary["friction"] and, per swept
+    task, task["friction"] (with the name of its figure). Returns the sweeps (their runs draw the figures)."""
+    headline = {t["task"]: t for t in summary["tasks"]}
+    sweeps = friction.run_sweep(runs, headline, log)
+    part = friction.summary_part(sweeps, runs)
+    for t, p in part.pop("tasks").items():
+        p["figure"] = friction.figure_name(t)
+        headline[t]["friction"] = p
+    summary["friction"] = part
+    return {t: s for t, s in sweeps.items() if s.swept}
 
 
 def _fmt(v) -> str:
@@ -93,10 +121,16 @@ def render_html(summary: dict) -> str:
 
 
 def make_report(
-    out, scenarios: list[Scenario] | None = None, log=print, workers: int = FIGURE_WORKERS, force: bool = False
+    out,
+    scenarios: list[Scenario] | None = None,
+    log=print,
+    workers: int = FIGURE_WORKERS,
+    force: bool = False,
+    sweep_friction: bool = True,
 ) -> dict:
     """Simulate the scenarios and write the report into ``out`` (a path, opened and checked before the
-    first run, or an armgen.output.OutputFolder)."""
+    first run, or an armgen.output.OutputFolder); with sweep_friction, also the plant-friction sweep
+    of the scenarios' tasks (sim/friction.py)."""
     t_start = time.perf_counter()
     scenarios = discover() if scenarios is None else scenarios
     folder = (
@@ -114,14 +148,26 @@ def make_report(
         )
     t_sim = time.perf_counter()
     summary = build_summary(runs)
+    t_verdicts = time.perf_counter()
+    swept = add_friction(summary, runs, log) if sweep_friction else {}
+    t_sweep = time.perf_counter()
     with folder.transaction() as tx:
-        write_run_outputs(runs, tx.root, workers)
+        figure_jobs = [
+            (friction.save_friction_figure, (friction.figure_data(s), tx.root / friction.figure_name(t)))
+            for t, s in swept.items()
+        ]
+        write_run_outputs(runs, tx.root, workers, figure_jobs)
         task_figures = write_task_figures(runs, tx.root)
         for task in summary["tasks"]:
             if task["task"] in task_figures:
                 task["figures"] = task_figures[task["task"]]
         t_out = time.perf_counter()
-        summary["timing_s"] = {"simulate": round(t_sim - t_start, 3), "outputs": round(t_out - t_sim, 3)}
+        summary["timing_s"] = {
+            "simulate": round(t_sim - t_start, 3),
+            "verdicts": round(t_verdicts - t_sim, 3),
+            "friction_sweep": round(t_sweep - t_verdicts, 3),
+            "outputs": round(t_out - t_sweep, 3),
+        }
         tx.write_text("summary.json", json.dumps(summary, indent=1) + "\n")
         tx.write_text("index.html", render_html(summary))
     for task in summary["tasks"]:

@@ -11,8 +11,10 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 import scipy.linalg
 import sympy as sp
+import yaml
 from derive_helpers import (
     N_STATES,
     PRINTED_DET_UNREACHABLE,
@@ -31,6 +33,7 @@ from derive_helpers import (
     simulate_observer,
     trig_normal_form,
 )
+from sim_helpers import numpy_module, run, scenario_data
 
 from derive import observer
 from derive.gain_design import damping_sqrt_design, damping_symmetric_design
@@ -416,6 +419,103 @@ def test_erratum_11_effective_torque_needs_the_acceleration_not_the_velocity():
         assert_close("M ddq + C dq + g", mass(q) @ ddq + cor(q, dq) @ dq + grav(q), tau, atol=1e-9, where=at(q, dq))
         misses += np.max(np.abs(mass(q) @ dq + cor(q, dq) @ dq + grav(q) - tau)) > 1.0
     assert misses > N_STATES * 0.9, f"the printed form missed at only {misses} of {N_STATES} states"
+
+
+REPORT_TEXT = ROOT.parent / "shared" / "seed" / "report.md"  # the report, where the workspace holds it
+
+
+def test_erratum_11_the_conversion_mangles_q_dot_elsewhere_in_the_report():
+    """The report's text shows the conversion that may have turned q'' into q' in 2.4.2: Task 11's noise
+    sentence writes q' as 'q_d ot', Problem 2.2.1's law writes \\boldsymbol{\\tau} as 'oldsymbol{ au}',
+    and 2.4.2's formulas print \\dot{\\mathbf{q}}_n after M(q_n) (no \\ddot). Fails if the report text no
+    longer shows these (then erratum 11's remark on its origin is to be dropped); skipped where the
+    workspace does not hold the report."""
+    if not REPORT_TEXT.is_file():
+        pytest.skip(f"the report's text is not at {REPORT_TEXT}")
+    text = REPORT_TEXT.read_text(encoding="utf-8")
+    assert "for $q_d ot \\ 1 \\times 10^{-7}$" in text
+    assert "$$oldsymbol{ au} = -\\mathbf{K}_p" in text and "\\boldsymbol{\\tau}" in text
+    section = text[text.rindex("2.4.2 Problem 2") : text.rindex("2.4.3 Problem 3")]  # the body, not the contents
+    assert section.count("\\mathbf{M}(\\mathbf{q}_n)\\dot{\\mathbf{q}}_n") == 1
+    assert section.count("\\mathbf{M}(\\mathbf{q}_d)\\dot{\\mathbf{q}}_d") == 1 and "\\ddot" not in section
+
+
+# ------------------------------------------------------------------ 14: 2.4.2 swapped disadvantages
+
+
+def _effective_torque_errors(noise):
+    """Errors (rms of |error|, peak; N m) of the two 2.4.2 estimates of tau_e against the true tau + tau_ext
+    on Task 5's well-damped run, with `noise` (a scenario noise block) or none: from measurements,
+    M(q_m) q''_m + C(q_m, q'_m) q'_m + g(q_m) with q''_m the forward difference of the measured q'; from the
+    desired (regulation) trajectory, g(q_d). Model terms from the generated numpy module (not the C loop)."""
+    r = run("task05_pd_well_damped", noise=noise) if noise else run("task05_pd_well_damped")
+    tr, dt, m = r.trajectory, r.scenario.dt, numpy_module()
+    ddq = np.diff(tr.dq_meas, axis=0) / dt
+    q, dq = tr.q_meas[:-1], tr.dq_meas[:-1]
+    true = (tr.tau + tr.tau_ext)[:-1]
+    meas = np.einsum("nij,nj->ni", m.mass_matrix(q), ddq) + m.coriolis_torque(q, dq) + m.gravity_torque(q)
+    desired = m.gravity_torque(r.gains.q_d[None, :])
+    out = {}
+    for name, est in (("measurements", meas), ("desired", desired)):
+        err = est - true
+        out[name] = (float(np.sqrt(np.mean(np.sum(err**2, axis=1)))), float(np.abs(err).max()))
+    return out
+
+
+def test_erratum_14_measurement_estimate_is_the_noisy_one_desired_ignores_the_tracking():
+    """Without noise the measurement-based tau_e is exact to the finite difference (0.0042 N m rms), the
+    desired-trajectory one misses by the whole transient (29.3 N m rms, peak 618); Task 11's noise makes the
+    measurement-based error ~450x larger (1.9 N m rms, peak 107) and barely moves the desired one (29.4).
+    The report says the opposite (the desired one "relies on the noisy acceleration"); fails if the
+    measurement-based estimate is not the noise-sensitive one, or the numbers of docs/errata.md drift."""
+    clean = _effective_torque_errors(None)
+    noisy = _effective_torque_errors(scenario_data("task11_observer_noise")["noise"])
+    assert noisy["measurements"][0] > 100 * clean["measurements"][0], (clean, noisy)
+    assert abs(noisy["desired"][0] / clean["desired"][0] - 1) < 0.05, (clean, noisy)
+    assert clean["desired"][0] > 1000 * clean["measurements"][0], clean
+    doc = {
+        "clean measurements": (f"{clean['measurements'][0]:.2g}", f"{clean['measurements'][1]:.2g}"),
+        "noisy measurements": (f"{noisy['measurements'][0]:.2g}", f"{noisy['measurements'][1]:.3g}"),
+        "clean desired": (f"{clean['desired'][0]:.3g}", f"{clean['desired'][1]:.3g}"),
+        "noisy desired": (f"{noisy['desired'][0]:.3g}", f"{noisy['desired'][1]:.3g}"),
+    }
+    assert doc == {
+        "clean measurements": ("0.0042", "0.63"),
+        "noisy measurements": ("1.9", "107"),
+        "clean desired": ("29.3", "618"),
+        "noisy desired": ("29.4", "623"),
+    }, doc
+    entry = (ROOT / "docs" / "errata.md").read_text(encoding="utf-8").split("## 14.")[1].split("## 15.")[0]
+    for rms, peak in doc.values():
+        assert f"{rms} (peak {peak})" in entry, (rms, peak)
+
+
+# ------------------------------------------------------------------ 15: 2.5.5 threshold
+
+
+def test_erratum_15_report_threshold_is_9_5_percent_of_the_true_maximum():
+    """The exact manipulability sqrt(det(Jt Jt^T)) of arm3 peaks at 0.2927 m^2 (optimised over q2, q3 from
+    the best point of a 2-degree grid; q1 does not enter), at |q2| = 44.7, |q3| = 64.9 deg with equal signs;
+    0.25 l1 l2 = 1/36 is 9.5 % of it, and 25 % of it is the exact-measure Task 17 threshold 0.0732. Fails if
+    the maximum, the posture or the exact-measure scenarios' threshold differ from the entry."""
+    import scipy.optimize
+
+    m = arm().fn("manipulability", "q")
+    l1, l2, _ = _lengths()
+    axis = np.radians(np.arange(-180.0, 180.0, 2.0))
+    grid = [(a, b) for a in axis for b in axis]
+    best = max(grid, key=lambda p: m(np.array([0.0, *p])))
+    res = scipy.optimize.minimize(
+        lambda p: -m(np.array([0.0, *p])), best, method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-13}
+    )
+    m_max = -res.fun
+    assert round(m_max, 4) == 0.2927, m_max
+    assert abs(m(np.array([1.234, *res.x])) - m_max) < 1e-12  # independent of q1
+    q23 = np.degrees(np.abs(res.x))
+    assert np.allclose(q23, [44.7, 64.9], atol=0.05) and np.sign(res.x[0]) == np.sign(res.x[1]), res.x
+    assert round(100 * 0.25 * l1 * l2 / m_max, 1) == 9.5
+    exact = yaml.safe_load((ROOT / "sim" / "scenarios" / "task17_exact_measure_with_avoidance.yaml").read_text())
+    assert round(exact["controller"]["m_threshold"], 4) == round(0.25 * m_max, 4) == 0.0732
 
 
 # ------------------------------------------------------------------ bookkeeping

@@ -160,7 +160,9 @@ def test_huge_string_value_is_printed_truncated(tmp_path, kind):
     message = _refused(
         _write(tmp_path, text), *LOADERS[kind], "name" if kind == "robot" else "controller.type", "100000 characters"
     )
-    assert len(message) < 400, f"message is {len(message)} characters"
+    # the value is cut to about 60 characters; the rest of the line names the field and what it expects
+    # (a scenario lists the robot's controllers, which grows with the spec)
+    assert "a" * 80 not in message and len(message) < 1000, f"message is {len(message)} characters"
 
 
 def test_numbers_as_people_write_them_are_numbers_in_both_kinds(tmp_path):

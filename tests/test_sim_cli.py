@@ -192,7 +192,7 @@ def test_task16_report_compares_the_tcp_gap_of_both_laws_in_one_figure(tmp_path)
     """The Task 16 section carries a figure of the TCP distance between the runs with
     and without nullspace damping, one curve per law (report's, static, operational space)."""
     names = sorted(p.stem for p in SCENARIOS.glob("task16_*.yaml"))
-    assert len(names) == 5, names
+    assert len(names) == 8, names  # 5 of the Cartesian reading and the operational-space law, 3 of the joint reading
     out = tmp_path / "report"
     summary = make_report(out, [load_scenario(SCENARIOS / f"{n}.yaml") for n in names], log=lambda _: None, workers=1)
     t16 = next(t for t in summary["tasks"] if t["task"] == 16)

@@ -14,8 +14,9 @@ from sim_helpers import SCENARIOS, scenario_data
 from sim.__main__ import main
 from sim.scenario import CONTROLLERS, ScenarioError, load_scenario, parse_scenario
 
-# Task 16: the report's law (dynamic projector, static projector, none) + operational space (with, without).
-TASKS_WITH_RUNS = {2: 1, 3: 1, 4: 1, 5: 3, 6: 1, 7: 3, 8: 2, 9: 3, 10: 2, 11: 1, 12: 3, 16: 5, 17: 4}
+# Task 16: the report's law (dynamic projector, static projector, none) + operational space (with, without),
+# and the joint reading (joint PD + g - N D_null dq: without, dynamic, static).
+TASKS_WITH_RUNS = {2: 1, 3: 1, 4: 1, 5: 3, 6: 1, 7: 3, 8: 2, 9: 3, 10: 3, 11: 1, 12: 3, 16: 8, 17: 4}
 
 BASE = {
     "robot": "../../robots/planar3.yaml",

@@ -14,6 +14,7 @@ from sim_helpers import run
 from sim import analysis
 from sim.model import generated_model
 from sim.verdicts import cartesian, nullspace, singularity
+from sim.verdicts.check import FAILS_OUR_BOUND, NO_CLAIM
 from sim.verdicts.summary import Context
 
 TASK16 = (
@@ -110,11 +111,26 @@ def test_task16_reasons_state_the_runs_gap_and_gains(task16, d_null):
     ],
 )
 def test_task17_named_tolerances_decide_the_checks(monkeypatch, task17, fragment, constant, value):
-    """Each of singularity's constants, moved past the run's number, turns its check from matches to differs;
-    fails if the check compares with a literal."""
-    assert _one(_checks(singularity.task_17, task17), fragment).verdict == "matches"
+    """The report gives Task 17's code and no results: each check is 'no claim in the report' while our run
+    meets our bound, and 'fails our bound' once one of singularity's constants is moved past the run's number;
+    fails if the check compares with a literal or claims a match with a result the report does not give."""
+    assert _one(_checks(singularity.task_17, task17), fragment).verdict == NO_CLAIM
     monkeypatch.setattr(singularity, constant, value)
-    assert _one(_checks(singularity.task_17, task17), fragment).verdict == "differs"
+    assert _one(_checks(singularity.task_17, task17), fragment).verdict == FAILS_OUR_BOUND
+
+
+def test_task17_says_no_claim_and_what_our_scenario_shows(task17):
+    """Every Task 17 check is "no claim in the report", its report column says why, its reason what our run shows,
+    with the run's numbers: the with-avoidance minimum of m_kin recomputed here from q and the link lengths,
+    and the with-avoidance run's k_s. Fails if a check says 'matches' or a number is typed."""
+    checks = _checks(singularity.task_17, task17)
+    assert {c.verdict for c in checks} == {NO_CLAIM}
+    assert all(c.report == singularity.NO_RESULTS and c.reason.startswith("our scenario shows: ") for c in checks)
+    with_ = task17[1]
+    links = with_.scenario.robot.links
+    m_kin = float((links[0].length * links[1].length * np.abs(np.sin(with_.trajectory.q[:, 1]))).min())
+    reason = _one(checks, "with avoidance: min m_kin").reason
+    assert f"with avoidance (k_s = {with_.gains.k_s:g}) m_kin stays at or above {m_kin:.3g} m^2" in reason
 
 
 @pytest.mark.parametrize("k_s", [None, 3e-4], ids=["report_runs", "weaker_avoidance"])
@@ -132,14 +148,16 @@ def test_task17_reasons_state_the_runs_measure_and_bound(monkeypatch, task17, k_
     monkeypatch.setattr(singularity, "REPORT_AVOIDANCE_M_FRACTION", 0.9)
     monkeypatch.setattr(singularity, "AVOIDANCE_M_BOUND", 0.04)
     checks = _checks(singularity.task_17, task17)
+    shows = "our scenario shows: "
     assert (
         _one(checks, "with avoidance: min m_kin").reason
-        == f"m_kin drops to {m_kin:.3g} (bound {0.9 * with_.gains.m_threshold:.3g})"
+        == f"{shows}m_kin drops to {m_kin:.3g} (bound {0.9 * with_.gains.m_threshold:.3g})"
     )
     assert "vs our bound 0.9 x threshold" in _one(checks, "with avoidance: min m_kin").what
     assert _one(checks, "min exact m with avoidance").what.endswith("(bound 0.04)")
     assert (
-        _one(checks, "min exact m with avoidance").reason == f"m drops to {exact.trajectory.manipulability.min():.3g}"
+        _one(checks, "min exact m with avoidance").reason
+        == f"{shows}m drops to {exact.trajectory.manipulability.min():.3g}"
     )
 
 

@@ -120,6 +120,44 @@ def test_task4_hold_bound(monkeypatch):
     assert (c.verdict, c.reason) == ("differs", "drifted 5e-07 rad from q0")
 
 
+def _task5_runs(peak_over, peak_under=4.0):
+    """Three Task 5 runs at rest on their target (no crossings), |tau| = 1 N m with one sample at the peak."""
+    runs = []
+    for name, kind, peak in (
+        ("over", "overdamped", peak_over),
+        ("under", "underdamped", peak_under),
+        ("well", "well_damped", 2.0),
+    ):
+        tau = np.ones((20, 3))
+        tau[3, 0] = peak
+        runs.append(
+            _run(
+                name=name,
+                task=5,
+                stated={"response": kind},
+                t=np.linspace(0.0, 1.9, 20),
+                q=np.ones((20, 3)),
+                q0=np.zeros(3),
+                tau=tau,
+                gains={"q_d": np.ones(3), "K_p": 3.0 * np.eye(3), "K_d": 2.0 * np.eye(3)},
+            )
+        )
+    return runs
+
+
+def test_task5_lower_spikes_compare_the_over_damped_peak_with_the_under_damped_one():
+    """An over-damped peak of 3 N m below the under-damped 4 N m matches 'lower torque spikes', one of 5 N m
+    differs; the reason states the peaks and the gains. Fails if the comparison is not made or is typed."""
+    c = _by_what(joint.task_5(_task5_runs(3.0), _ctx()), "peak |tau|")
+    assert c.verdict == "matches" and c.reason.startswith("peak 3 N m at t = 0.3 s, against underdamped")
+    c = _by_what(joint.task_5(_task5_runs(5.0), _ctx()), "peak |tau|")
+    assert c.verdict == "differs"
+    assert c.reason == (
+        "peak 5 N m is not below the under-damped run's (underdamped (K_p = 3 I, K_d = 2 I) 4 N m; "
+        "well damped (K_p = 3 I, K_d = 2 I) 2 N m)"
+    )
+
+
 def _task6_run(extra_gap=1e-7):
     """Settled where K_p (q_ss - q_d) = -g(q_ss) up to extra_gap rad, 2 deg from q_d in joint 1."""
     g = np.array([20.0, 5.0, 1.0])
@@ -148,18 +186,77 @@ def test_task6_steady_state_error_and_gravity_offset_tolerances(monkeypatch):
     assert joint.task_6([r], ctx)[0].verdict == "differs"
 
 
-def test_task6_torque_comparison_names_the_compensated_runs_task(monkeypatch):
-    """The rms-torque check compares with WELL_DAMPED_RUN and names its task and both rms values; fails if
-    the task number or the rms values in the text are typed."""
+def _task6_torque_runs():
+    """A 20 s uncompensated run with |tau| = 3 N m in its first 10 s and 0 after, and a 10 s compensated
+    run (task 42) with |tau| = 2.5 N m except one 5 N m sample: over the same 10 s the rms is higher
+    without compensation (3 vs ~2.5) but over the whole 20 s it is lower (~2.1); the peak is lower (3 vs 5)."""
     r, model, _ = _task6_run()
-    other = _run(name="elsewhere", task=42, tau=np.full((2, 3), 2.0))
+    t = np.linspace(0.0, 20.0, 201)
+    r.trajectory.t, r.trajectory.tau = t, np.where(t[:, None] <= 10.0, 3.0, 0.0) * np.ones((1, 3))
+    r.trajectory.q = np.repeat(r.trajectory.q[-1:], t.size, axis=0)
+    tc = np.linspace(0.0, 10.0, 101)
+    tau = np.full((tc.size, 3), 2.5)
+    tau[7, 1] = 5.0
+    other = _run(
+        name="elsewhere",
+        task=42,
+        t=tc,
+        tau=tau,
+        q=np.zeros((tc.size, 3)),
+        gains={"K_p": np.diag([7.0, 7.0, 7.0]), "K_d": np.diag([2.0, 2.0, 2.0])},
+    )
+    return r, other, model
+
+
+def test_task6_torque_is_compared_over_the_compensated_runs_window_rms_and_peak_apart(monkeypatch):
+    """rms over the compensated run's 10 s (3 vs 2.5 N m: matches 'increases'), not over Task 6's 20 s
+    (2.12: it would differ); peak apart (3 vs 5 N m: differs); both name the compensated run's task, its
+    window and its gains, and state the numbers. Fails if the window is Task 6's own, if rms and peak are
+    merged, or if a number or the task is typed."""
+    r, other, model = _task6_torque_runs()
     monkeypatch.setattr(joint, "WELL_DAMPED_RUN", "elsewhere")
-    c = joint.task_6([r], _ctx([other], model))[1]
-    assert "(Task 42 well-damped)" in c.what
-    assert (c.verdict, c.reason) == ("differs", "rms torque 1 N m is not above 2 N m")
+    checks = joint.task_6([r], _ctx([other], model))
+    rms, peak = _by_what(checks, "rms torque"), _by_what(checks, "peak |tau|")
+    assert "over Task 42's 10 s window" in rms.what and "(Task 42 gain sets)" in peak.what
+    label = "K_p = 7 I, K_d = 2 I"
+    rms5 = float(np.sqrt(np.mean(other.trajectory.tau**2)))
+    assert rms.ours == {label: [pytest.approx(3.0), pytest.approx(rms5, rel=1e-5)]}
+    assert rms.verdict == "matches" and f"{label}: 3 vs {rms5:.3g} N m" in rms.reason
+    whole = float(np.sqrt(np.mean(r.trajectory.tau**2)))  # 2.13 N m: below the compensated run's
+    assert f"over its whole 20 s: {whole:.3g} N m)" in rms.reason
+    assert rms.reason.endswith("'increases torque demands' holds")
+    assert peak.ours == {label: [3.0, 5.0]} and peak.verdict == "differs"
+    assert f"{label}: 3 vs 5 N m" in peak.reason
+
+
+def test_task6_instability_reads_the_gravity_destiffening_against_the_gains(monkeypatch):
+    """g(q) = [c sin q1, 0, 0] has dg/dq = c cos q1 in (1, 1): its largest destiffening is c (at q1 = 180
+    deg, the grid's point); K_p = 7 I is below c = 9, so the check says 'depends on the gains' and names
+    7 I as possibly unstable, and the margin at rest is 7 + 9 cos q1(t_end). Fails if the destiffening,
+    the posture or the margin is computed elsewhere or typed."""
+    r, other, _ = _task6_torque_runs()
+    c = 9.0
+
+    def gravity(q):
+        q = np.asarray(q)
+        return np.stack([c * np.sin(q[..., 0]), 0 * q[..., 0], 0 * q[..., 0]], axis=-1)
+
+    model = SimpleNamespace(gravity_torque=gravity)
+    r.gains.K_p = np.diag([7.0, 7.0, 7.0])
+    r.trajectory.q[-1] = [0.3, 0.0, 0.0]
+    monkeypatch.setattr(joint, "WELL_DAMPED_RUN", "elsewhere")
+    chk = _by_what(joint.task_6([r], _ctx([other], model)), "possible instability")
+    assert chk.verdict == joint.DEPENDS_ON_GAINS
+    assert chk.ours["largest_destiffening"] == pytest.approx(c, rel=1e-6)
+    assert abs(chk.ours["at_q_deg"][0]) == pytest.approx(180.0)
+    assert chk.ours["rest_margins"] == [pytest.approx(min(7.0, 7.0 + c * np.cos(0.3)), rel=1e-6)]
+    assert f"by at most {c:.3g} N m/rad" in chk.reason and "7 I could be unstable" in chk.reason
 
 
 B = np.array([[9.2847, 3.7196, 1.0597], [3.7196, 3.8167, 0.6974], [1.0597, 0.6974, 1.6838]])
+
+
+T7_MODEL = SimpleNamespace(mass_matrix=lambda q: np.diag([0.5, 0.2, 0.05]))  # what task_7's overshoot check reads
 
 
 def _task7_runs(typo=8.82, off_18=0.0, zetas=(0.2, 1.0, 1.8)):
@@ -180,7 +277,7 @@ def _task7_runs(typo=8.82, off_18=0.0, zetas=(0.2, 1.0, 1.8)):
                 stated={"zeta": zeta, "K_d": table.tolist(), "response": "overdamped"},
                 t=np.linspace(0, 1, 50),
                 q=q,
-                gains={"K_d": zeta * B, "q_d": np.ones(3)},
+                gains={"K_d": zeta * B, "K_p": 10.0 * np.eye(3), "q_d": np.ones(3)},
             )
         )
     return runs
@@ -190,15 +287,15 @@ def test_task7_erratum_reason_is_computed_from_the_other_tables():
     """The zeta = 1 table's typo at (2,2) is reported with the printed and the model value, and the zetas
     whose printed tables, scaled to zeta = 1, agree with the model (0.2 and 1.8) with the model entry to the
     tables' decimals; fails if the reason is typed or the scaling ignores zeta."""
-    c = _by_what(joint.task_7(_task7_runs(typo=8.82), _ctx()), "zeta = 1.0: K_d")
+    c = _by_what(joint.task_7(_task7_runs(typo=8.82), _ctx(model=T7_MODEL)), "zeta = 1.0: K_d")
     assert c.verdict == "differs"
     assert c.reason == (
         "entry (2,2): report 8.82, model 3.8167 (docs/errata.md erratum 1: a typo; "
         "the zeta = 0.2 and 1.8 tables scale to 3.82)"
     )
-    c = _by_what(joint.task_7(_task7_runs(zetas=(0.3, 1.0, 1.7)), _ctx()), "zeta = 1.0: K_d")
+    c = _by_what(joint.task_7(_task7_runs(zetas=(0.3, 1.0, 1.7)), _ctx(model=T7_MODEL)), "zeta = 1.0: K_d")
     assert c.reason.endswith("the zeta = 0.3 and 1.7 tables scale to 3.82)")
-    c = _by_what(joint.task_7(_task7_runs(typo=5.0, off_18=0.5), _ctx()), "zeta = 1.0: K_d")
+    c = _by_what(joint.task_7(_task7_runs(typo=5.0, off_18=0.5), _ctx(model=T7_MODEL)), "zeta = 1.0: K_d")
     assert c.reason == (
         "entry (2,2): report 5.00, model 3.8167 (the other zetas' tables do not all confirm the model's value)"
     )
@@ -208,11 +305,11 @@ def test_task7_table_tolerance_and_decimals(monkeypatch):
     """An entry 0.008 off agrees within TABLE_TOL = 0.01 and not within 0.005; the check names TABLE_DECIMALS
     decimals; fails if the table comparison or its label keeps literals."""
     runs = _task7_runs(typo=B[1, 1] + 0.008)
-    assert _by_what(joint.task_7(runs, _ctx()), "zeta = 1.0: K_d").verdict == "matches"
+    assert _by_what(joint.task_7(runs, _ctx(model=T7_MODEL)), "zeta = 1.0: K_d").verdict == "matches"
     monkeypatch.setattr(joint, "TABLE_TOL", 0.005)
-    assert _by_what(joint.task_7(runs, _ctx()), "zeta = 1.0: K_d").verdict == "differs"
+    assert _by_what(joint.task_7(runs, _ctx(model=T7_MODEL)), "zeta = 1.0: K_d").verdict == "differs"
     monkeypatch.setattr(joint, "TABLE_DECIMALS", 3)
-    assert "K_d table (3 decimals)" in _by_what(joint.task_7(runs, _ctx()), "zeta = 1.0: K_d").what
+    assert "K_d table (3 decimals)" in _by_what(joint.task_7(runs, _ctx(model=T7_MODEL)), "zeta = 1.0: K_d").what
 
 
 # --- step-response classes (Tasks 5, 7, 9) ------------------------------------------------------------------
@@ -235,6 +332,8 @@ def test_oscillation_crossings_and_the_settling_band_in_the_label(monkeypatch):
 
 
 def _task8_run(det_offset, stated_det=-0.1103):
+    """A Task 8 run at rest whose det J is the printed matrix's plus det_offset; its target [0, 1.5] is out of
+    reach, so det J is compared with the stated value (a reachable target's is undetermined: test_verdicts_runs)."""
     printed = [[-0.5, -0.4455, -0.1125], [-0.0, 0.3289, 0.3138], [1.0, 1.0, 1.0]]
     jac = np.array(printed)
     jac[1, 1] += det_offset / (jac[0, 0] * jac[2, 2] - jac[0, 2] * jac[2, 0])  # det is linear in J[1, 1]
@@ -247,7 +346,7 @@ def _task8_run(det_offset, stated_det=-0.1103):
         tau=np.zeros((2, 3)),
         pose=np.array([[0, 0.5, 0], [0.0, 0.5, 0]]),
         manipulability=np.ones(2),
-        gains={"x_d": np.array([0.0, 0.5])},
+        gains={"x_d": np.array([0.0, 1.5])},
     )
     return r, model, float(np.linalg.det(jac))
 
@@ -381,8 +480,9 @@ def test_task10_texts_state_the_runs_and_the_constants_numbers(monkeypatch):
     assert _by_what(checks, "largest penetration").report == f"< {observer.PENETRATION_BOUND_M} (our bound)"
     contact = _by_what(checks, "contact time")
     assert contact.reason == (
-        "the report does not state Task 10's controller gains; with ours (K = 7 I, "
-        "D = 3 I, Task 9's 'critically damped' set) the TCP reaches the wall sooner"
+        "the report does not state Task 10's controller gains, and the contact time is a property of them "
+        "(at b = 1 N m s/rad): with ours (K = 7 I, D = 3 I, Task 9's 'critically damped' set) the TCP reaches "
+        f"the wall at {T[CONTACT]:.3g} s; the report's run at 2.03 s"
     )
     wall, free, nine = _wall_runs()
     nine.scenario.task, nine.scenario.report["stated"]["response"] = 5, "over_damped"
@@ -395,6 +495,30 @@ def test_task10_texts_state_the_runs_and_the_constants_numbers(monkeypatch):
         "ratio 0.25: without the wall the estimate is the joint friction -D dq "
         "(0.5 N m s/rad, not in the observer's model)"
     )
+
+
+def test_task10_contact_time_with_the_alternative_gains(monkeypatch):
+    """The report's contact time (here 2.6 s) is 0.6 s from the headline run's (2.0 s) and 0.1 s from the
+    ALTERNATIVE_GAINS_WALL_RUN's (2.5 s, K = 8 I, D = 20 I): 'depends on the gains' at
+    CONTACT_TIME_NEAR_FRACTION = 0.1 (0.26 s), 'differs' at 0.03 (0.078 s); the reason names both runs'
+    gains and times. Fails if the alternative run is not read, the fraction is a literal, or a time is typed."""
+    wall, free, nine = _wall_runs()
+    wall.scenario.report["stated"]["contact_time"] = 2.6
+    alt, _, _ = _wall_runs(name=observer.ALTERNATIVE_GAINS_WALL_RUN)
+    alt.trajectory.penetration = np.where(T >= 2.5 - DT / 2, 1.5e-3, 0.0)
+    alt.gains.K, alt.gains.D = 8.0 * np.eye(2), 20.0 * np.eye(2)
+    runs = [wall, free, alt]
+    checks = observer.task_10(runs, _ctx(runs + [nine]))
+    c, other = next(c for c in checks if c.what == "contact time (s)"), _by_what(checks, f"({alt.scenario.name})")
+    assert c.verdict == other.verdict == observer.DEPENDS_ON_GAINS
+    assert (c.ours, other.ours) == (pytest.approx(2.0), pytest.approx(2.5))
+    assert other.what == f"contact time (s) with K = 8 I, D = 20 I ({alt.scenario.name})"
+    assert f"with K = 8 I, D = 20 I ({alt.scenario.name}) it reaches the wall at 2.5 s" in c.reason
+    assert "the report's timeline is that of gains like K = 8 I, D = 20 I (0.1 s from it, within 10%; " in c.reason
+    monkeypatch.setattr(observer, "CONTACT_TIME_NEAR_FRACTION", 0.03)
+    assert [c.verdict for c in observer.task_10(runs, _ctx(runs + [nine])) if "contact time" in c.what] == [
+        "differs"
+    ] * 2
 
 
 def test_task11_noise_ratio(monkeypatch):

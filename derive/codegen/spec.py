@@ -467,6 +467,27 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         controller=True,
         task=("operational_space_control", ("D_null",)),
     )
+    joint_nullspace_inputs = [q, dq, q_d, k_p, k_d, d_null, lam]
+    joint_pd_task = ("joint_pd", ())  # the joint laws without their -N D_null dq term
+    add(
+        "joint_pd_nullspace_damping",
+        "tau = -K_p (q - q_d) - K_d dq + g(q) - N D_null dq with the dynamically consistent projector "
+        "(Task 16 read in joint space: the joint PD of 2.2.1 plus the nullspace damping of 2.5.3).",
+        joint_nullspace_inputs,
+        [tau_out(e["joint_pd_nullspace_damping"])],
+        [lam_dynamic],
+        controller=True,
+        task=joint_pd_task,
+    )
+    add(
+        "joint_pd_nullspace_damping_static",
+        "As joint_pd_nullspace_damping with the static projector I - Jt^T Jpinv^T.",
+        joint_nullspace_inputs,
+        [tau_out(e["joint_pd_nullspace_damping_static"])],
+        [lam_static],
+        controller=True,
+        task=joint_pd_task,
+    )
 
     sigma_out = Arg(
         "sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True, structure=FORCE

@@ -614,6 +614,68 @@ void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], c
 void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
 /*
+ * arm3_joint_pd_nullspace_damping: tau = -K_p (q - q_d) - K_d dq + g(q) - N D_null dq with the dynamically consistent projector (Task 16 read in joint space: the joint PD of 2.2.1 plus the nullspace damping of 2.5.3).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    q_d[3]: joint target (rad)
+ *           [0] q_d1  [1] q_d2  [2] q_d3
+ * in    K_p[9]: joint stiffness (N m/rad), row-major 3 x 3
+ *           [0] K_p(1,1)  [1] K_p(1,2)  [2] K_p(1,3)
+ *           [3] K_p(2,1)  [4] K_p(2,2)  [5] K_p(2,3)
+ *           [6] K_p(3,1)  [7] K_p(3,2)  [8] K_p(3,3)
+ * in    K_d[9]: joint damping (N m s/rad), row-major 3 x 3
+ *           [0] K_d(1,1)  [1] K_d(1,2)  [2] K_d(1,3)
+ *           [3] K_d(2,1)  [4] K_d(2,2)  [5] K_d(2,3)
+ *           [6] K_d(3,1)  [7] K_d(3,2)  [8] K_d(3,3)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 329 with parameters from p, 300 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 329 / 291 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_joint_pd_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_joint_pd_nullspace_damping_static: As joint_pd_nullspace_damping with the static projector I - Jt^T Jpinv^T.
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    q_d[3]: joint target (rad)
+ *           [0] q_d1  [1] q_d2  [2] q_d3
+ * in    K_p[9]: joint stiffness (N m/rad), row-major 3 x 3
+ *           [0] K_p(1,1)  [1] K_p(1,2)  [2] K_p(1,3)
+ *           [3] K_p(2,1)  [4] K_p(2,2)  [5] K_p(2,3)
+ *           [6] K_p(3,1)  [7] K_p(3,2)  [8] K_p(3,3)
+ * in    K_d[9]: joint damping (N m s/rad), row-major 3 x 3
+ *           [0] K_d(1,1)  [1] K_d(1,2)  [2] K_d(1,3)
+ *           [3] K_d(2,1)  [4] K_d(2,2)  [5] K_d(2,3)
+ *           [6] K_d(3,1)  [7] K_d(3,2)  [8] K_d(3,3)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 292 with parameters from p, 285 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 292 / 272 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_joint_pd_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
  * arm3_observer_init: Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
  *
  * in    q[3]: joint angles (rad)
@@ -1110,6 +1172,76 @@ void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real c
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_operational_space_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_joint_pd_nullspace_damping_sc: As arm3_joint_pd_nullspace_damping, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    q_d[3]: joint target (rad)
+ *           [0] q_d1  [1] q_d2  [2] q_d3
+ * in    K_p[9]: joint stiffness (N m/rad), row-major 3 x 3
+ *           [0] K_p(1,1)  [1] K_p(1,2)  [2] K_p(1,3)
+ *           [3] K_p(2,1)  [4] K_p(2,2)  [5] K_p(2,3)
+ *           [6] K_p(3,1)  [7] K_p(3,2)  [8] K_p(3,3)
+ * in    K_d[9]: joint damping (N m s/rad), row-major 3 x 3
+ *           [0] K_d(1,1)  [1] K_d(1,2)  [2] K_d(1,3)
+ *           [3] K_d(2,1)  [4] K_d(2,2)  [5] K_d(2,3)
+ *           [6] K_d(3,1)  [7] K_d(3,2)  [8] K_d(3,3)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by lam: inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 323 with parameters from p, 294 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 323 / 285 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_joint_pd_nullspace_damping_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+
+/*
+ * arm3_joint_pd_nullspace_damping_static_sc: As arm3_joint_pd_nullspace_damping_static, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    q_d[3]: joint target (rad)
+ *           [0] q_d1  [1] q_d2  [2] q_d3
+ * in    K_p[9]: joint stiffness (N m/rad), row-major 3 x 3
+ *           [0] K_p(1,1)  [1] K_p(1,2)  [2] K_p(1,3)
+ *           [3] K_p(2,1)  [4] K_p(2,2)  [5] K_p(2,3)
+ *           [6] K_p(3,1)  [7] K_p(3,2)  [8] K_p(3,3)
+ * in    K_d[9]: joint damping (N m s/rad), row-major 3 x 3
+ *           [0] K_d(1,1)  [1] K_d(1,2)  [2] K_d(1,3)
+ *           [3] K_d(2,1)  [4] K_d(2,2)  [5] K_d(2,3)
+ *           [6] K_d(3,1)  [7] K_d(3,2)  [8] K_d(3,3)
+ * in    D_null[9]: nullspace joint damping (N m s/rad), row-major 3 x 3
+ *           [0] D_null(1,1)  [1] D_null(1,2)  [2] D_null(1,3)
+ *           [3] D_null(2,1)  [4] D_null(2,2)  [5] D_null(2,3)
+ *           [6] D_null(3,1)  [7] D_null(3,2)  [8] D_null(3,3)
+ * in    lam: damping of the 2x2 Gram matrix inverse (m)
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   tau[3]: joint torque command (N m)
+ *           [0] tau1  [1] tau2  [2] tau3
+ * regularised by lam: inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities
+ * ops: 286 with parameters from p, 279 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 286 / 266 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_joint_pd_nullspace_damping_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
 /*
  * arm3_observer_init_sc: As arm3_observer_init, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.

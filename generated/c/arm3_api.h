@@ -47,6 +47,8 @@
     X(complete_control_static) \
     X(complete_control_report) \
     X(operational_space_control) \
+    X(joint_pd_nullspace_damping) \
+    X(joint_pd_nullspace_damping_static) \
     X(observer_init) \
     X(observer_step)
 
@@ -70,12 +72,14 @@
     X(complete_control_static_sc) \
     X(complete_control_report_sc) \
     X(operational_space_control_sc) \
+    X(joint_pd_nullspace_damping_sc) \
+    X(joint_pd_nullspace_damping_static_sc) \
     X(observer_init_sc) \
     X(observer_step_sc)
 
 /* Controllers X(code, function, NAME); code 0 is no controller (tau = 0),
  * codes run 0 .. ARM3_CONTROLLER_COUNT - 1. */
-#define ARM3_CONTROLLER_COUNT 9
+#define ARM3_CONTROLLER_COUNT 11
 #define ARM3_CONTROLLERS(X) \
     X(1, gravity_compensation, GRAVITY_COMPENSATION) \
     X(2, joint_pd, JOINT_PD) \
@@ -84,7 +88,9 @@
     X(5, complete_control, COMPLETE_CONTROL) \
     X(6, complete_control_static, COMPLETE_CONTROL_STATIC) \
     X(7, complete_control_report, COMPLETE_CONTROL_REPORT) \
-    X(8, operational_space_control, OPERATIONAL_SPACE_CONTROL)
+    X(8, operational_space_control, OPERATIONAL_SPACE_CONTROL) \
+    X(9, joint_pd_nullspace_damping, JOINT_PD_NULLSPACE_DAMPING) \
+    X(10, joint_pd_nullspace_damping_static, JOINT_PD_NULLSPACE_DAMPING_STATIC)
 
 /* Each controller's inputs in call order, X(argument) (then p, then tau). */
 #define ARM3_CONTROLLER_ARGS_gravity_compensation(X) X(q)
@@ -95,15 +101,19 @@
 #define ARM3_CONTROLLER_ARGS_complete_control_static(X) X(q) X(dq) X(x_d) X(K) X(D) X(D_null) X(k_s) X(m_threshold) X(eps) X(lam)
 #define ARM3_CONTROLLER_ARGS_complete_control_report(X) X(q) X(dq) X(x_d) X(K) X(D) X(D_null) X(k_s) X(m_threshold) X(eps) X(lam)
 #define ARM3_CONTROLLER_ARGS_operational_space_control(X) X(q) X(dq) X(x_d) X(K) X(D) X(b) X(D_null) X(lam)
+#define ARM3_CONTROLLER_ARGS_joint_pd_nullspace_damping(X) X(q) X(dq) X(q_d) X(K_p) X(K_d) X(D_null) X(lam)
+#define ARM3_CONTROLLER_ARGS_joint_pd_nullspace_damping_static(X) X(q) X(dq) X(q_d) X(K_p) X(K_d) X(D_null) X(lam)
 
 /* Controllers with a task part, X(controller, task function): the task
  * function called with the controller's inputs of the same names, the inputs
  * of ..._TASK_ZERO_<controller> set to zero, is the law without its
  * nullspace terms. */
-#define ARM3_CONTROLLER_TASKS(X) X(complete_control, cartesian_impedance) X(complete_control_static, cartesian_impedance) X(complete_control_report, cartesian_impedance) X(operational_space_control, operational_space_control)
+#define ARM3_CONTROLLER_TASKS(X) X(complete_control, cartesian_impedance) X(complete_control_static, cartesian_impedance) X(complete_control_report, cartesian_impedance) X(operational_space_control, operational_space_control) X(joint_pd_nullspace_damping, joint_pd) X(joint_pd_nullspace_damping_static, joint_pd)
 #define ARM3_CONTROLLER_TASK_ZERO_complete_control(X)
 #define ARM3_CONTROLLER_TASK_ZERO_complete_control_static(X)
 #define ARM3_CONTROLLER_TASK_ZERO_complete_control_report(X)
 #define ARM3_CONTROLLER_TASK_ZERO_operational_space_control(X) X(D_null)
+#define ARM3_CONTROLLER_TASK_ZERO_joint_pd_nullspace_damping(X)
+#define ARM3_CONTROLLER_TASK_ZERO_joint_pd_nullspace_damping_static(X)
 
 #endif /* ARM3_API_H */

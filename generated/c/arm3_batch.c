@@ -1784,6 +1784,234 @@ void arm3_operational_space_control_batch(size_t count, const arm3_real *q, cons
 #endif
 }
 
+void arm3_joint_pd_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real q_d_in[3][ARM3_BATCH_CHUNK];
+    arm3_real K_p_in[9][ARM3_BATCH_CHUNK];
+    arm3_real K_d_in[9][ARM3_BATCH_CHUNK];
+    arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
+    arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            q_d_in[0][k] = q_d[3 * (start + k) + 0];
+            q_d_in[1][k] = q_d[3 * (start + k) + 1];
+            q_d_in[2][k] = q_d[3 * (start + k) + 2];
+            K_p_in[0][k] = K_p[9 * (start + k) + 0];
+            K_p_in[1][k] = K_p[9 * (start + k) + 1];
+            K_p_in[2][k] = K_p[9 * (start + k) + 2];
+            K_p_in[3][k] = K_p[9 * (start + k) + 3];
+            K_p_in[4][k] = K_p[9 * (start + k) + 4];
+            K_p_in[5][k] = K_p[9 * (start + k) + 5];
+            K_p_in[6][k] = K_p[9 * (start + k) + 6];
+            K_p_in[7][k] = K_p[9 * (start + k) + 7];
+            K_p_in[8][k] = K_p[9 * (start + k) + 8];
+            K_d_in[0][k] = K_d[9 * (start + k) + 0];
+            K_d_in[1][k] = K_d[9 * (start + k) + 1];
+            K_d_in[2][k] = K_d[9 * (start + k) + 2];
+            K_d_in[3][k] = K_d[9 * (start + k) + 3];
+            K_d_in[4][k] = K_d[9 * (start + k) + 4];
+            K_d_in[5][k] = K_d[9 * (start + k) + 5];
+            K_d_in[6][k] = K_d[9 * (start + k) + 6];
+            K_d_in[7][k] = K_d[9 * (start + k) + 7];
+            K_d_in[8][k] = K_d[9 * (start + k) + 8];
+            D_null_in[0][k] = D_null[9 * (start + k) + 0];
+            D_null_in[1][k] = D_null[9 * (start + k) + 1];
+            D_null_in[2][k] = D_null[9 * (start + k) + 2];
+            D_null_in[3][k] = D_null[9 * (start + k) + 3];
+            D_null_in[4][k] = D_null[9 * (start + k) + 4];
+            D_null_in[5][k] = D_null[9 * (start + k) + 5];
+            D_null_in[6][k] = D_null[9 * (start + k) + 6];
+            D_null_in[7][k] = D_null[9 * (start + k) + 7];
+            D_null_in[8][k] = D_null[9 * (start + k) + 8];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real q_d_k[3];
+            q_d_k[0] = q_d_in[0][k];
+            q_d_k[1] = q_d_in[1][k];
+            q_d_k[2] = q_d_in[2][k];
+            arm3_real K_p_k[9];
+            K_p_k[0] = K_p_in[0][k];
+            K_p_k[1] = K_p_in[1][k];
+            K_p_k[2] = K_p_in[2][k];
+            K_p_k[3] = K_p_in[3][k];
+            K_p_k[4] = K_p_in[4][k];
+            K_p_k[5] = K_p_in[5][k];
+            K_p_k[6] = K_p_in[6][k];
+            K_p_k[7] = K_p_in[7][k];
+            K_p_k[8] = K_p_in[8][k];
+            arm3_real K_d_k[9];
+            K_d_k[0] = K_d_in[0][k];
+            K_d_k[1] = K_d_in[1][k];
+            K_d_k[2] = K_d_in[2][k];
+            K_d_k[3] = K_d_in[3][k];
+            K_d_k[4] = K_d_in[4][k];
+            K_d_k[5] = K_d_in[5][k];
+            K_d_k[6] = K_d_in[6][k];
+            K_d_k[7] = K_d_in[7][k];
+            K_d_k[8] = K_d_in[8][k];
+            arm3_real D_null_k[9];
+            D_null_k[0] = D_null_in[0][k];
+            D_null_k[1] = D_null_in[1][k];
+            D_null_k[2] = D_null_in[2][k];
+            D_null_k[3] = D_null_in[3][k];
+            D_null_k[4] = D_null_in[4][k];
+            D_null_k[5] = D_null_in[5][k];
+            D_null_k[6] = D_null_in[6][k];
+            D_null_k[7] = D_null_in[7][k];
+            D_null_k[8] = D_null_in[8][k];
+            arm3_real tau_k[3];
+            arm3_joint_pd_nullspace_damping(q_k, dq_k, q_d_k, K_p_k, K_d_k, D_null_k, lam[start + k], p, tau_k);
+            tau_chunk[0][k] = tau_k[0];
+            tau_chunk[1][k] = tau_k[1];
+            tau_chunk[2][k] = tau_k[2];
+        }
+        for (k = 0; k < n; ++k) {
+            tau[3 * (start + k) + 0] = tau_chunk[0][k];
+            tau[3 * (start + k) + 1] = tau_chunk[1][k];
+            tau[3 * (start + k) + 2] = tau_chunk[2][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_joint_pd_nullspace_damping(q + 3 * i, dq + 3 * i, q_d + 3 * i, K_p + 9 * i, K_d + 9 * i, D_null + 9 * i, lam[i], p, tau + 3 * i);
+    }
+#endif
+}
+
+void arm3_joint_pd_nullspace_damping_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real q_d_in[3][ARM3_BATCH_CHUNK];
+    arm3_real K_p_in[9][ARM3_BATCH_CHUNK];
+    arm3_real K_d_in[9][ARM3_BATCH_CHUNK];
+    arm3_real D_null_in[9][ARM3_BATCH_CHUNK];
+    arm3_real tau_chunk[3][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            q_d_in[0][k] = q_d[3 * (start + k) + 0];
+            q_d_in[1][k] = q_d[3 * (start + k) + 1];
+            q_d_in[2][k] = q_d[3 * (start + k) + 2];
+            K_p_in[0][k] = K_p[9 * (start + k) + 0];
+            K_p_in[1][k] = K_p[9 * (start + k) + 1];
+            K_p_in[2][k] = K_p[9 * (start + k) + 2];
+            K_p_in[3][k] = K_p[9 * (start + k) + 3];
+            K_p_in[4][k] = K_p[9 * (start + k) + 4];
+            K_p_in[5][k] = K_p[9 * (start + k) + 5];
+            K_p_in[6][k] = K_p[9 * (start + k) + 6];
+            K_p_in[7][k] = K_p[9 * (start + k) + 7];
+            K_p_in[8][k] = K_p[9 * (start + k) + 8];
+            K_d_in[0][k] = K_d[9 * (start + k) + 0];
+            K_d_in[1][k] = K_d[9 * (start + k) + 1];
+            K_d_in[2][k] = K_d[9 * (start + k) + 2];
+            K_d_in[3][k] = K_d[9 * (start + k) + 3];
+            K_d_in[4][k] = K_d[9 * (start + k) + 4];
+            K_d_in[5][k] = K_d[9 * (start + k) + 5];
+            K_d_in[6][k] = K_d[9 * (start + k) + 6];
+            K_d_in[7][k] = K_d[9 * (start + k) + 7];
+            K_d_in[8][k] = K_d[9 * (start + k) + 8];
+            D_null_in[0][k] = D_null[9 * (start + k) + 0];
+            D_null_in[1][k] = D_null[9 * (start + k) + 1];
+            D_null_in[2][k] = D_null[9 * (start + k) + 2];
+            D_null_in[3][k] = D_null[9 * (start + k) + 3];
+            D_null_in[4][k] = D_null[9 * (start + k) + 4];
+            D_null_in[5][k] = D_null[9 * (start + k) + 5];
+            D_null_in[6][k] = D_null[9 * (start + k) + 6];
+            D_null_in[7][k] = D_null[9 * (start + k) + 7];
+            D_null_in[8][k] = D_null[9 * (start + k) + 8];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real q_d_k[3];
+            q_d_k[0] = q_d_in[0][k];
+            q_d_k[1] = q_d_in[1][k];
+            q_d_k[2] = q_d_in[2][k];
+            arm3_real K_p_k[9];
+            K_p_k[0] = K_p_in[0][k];
+            K_p_k[1] = K_p_in[1][k];
+            K_p_k[2] = K_p_in[2][k];
+            K_p_k[3] = K_p_in[3][k];
+            K_p_k[4] = K_p_in[4][k];
+            K_p_k[5] = K_p_in[5][k];
+            K_p_k[6] = K_p_in[6][k];
+            K_p_k[7] = K_p_in[7][k];
+            K_p_k[8] = K_p_in[8][k];
+            arm3_real K_d_k[9];
+            K_d_k[0] = K_d_in[0][k];
+            K_d_k[1] = K_d_in[1][k];
+            K_d_k[2] = K_d_in[2][k];
+            K_d_k[3] = K_d_in[3][k];
+            K_d_k[4] = K_d_in[4][k];
+            K_d_k[5] = K_d_in[5][k];
+            K_d_k[6] = K_d_in[6][k];
+            K_d_k[7] = K_d_in[7][k];
+            K_d_k[8] = K_d_in[8][k];
+            arm3_real D_null_k[9];
+            D_null_k[0] = D_null_in[0][k];
+            D_null_k[1] = D_null_in[1][k];
+            D_null_k[2] = D_null_in[2][k];
+            D_null_k[3] = D_null_in[3][k];
+            D_null_k[4] = D_null_in[4][k];
+            D_null_k[5] = D_null_in[5][k];
+            D_null_k[6] = D_null_in[6][k];
+            D_null_k[7] = D_null_in[7][k];
+            D_null_k[8] = D_null_in[8][k];
+            arm3_real tau_k[3];
+            arm3_joint_pd_nullspace_damping_static(q_k, dq_k, q_d_k, K_p_k, K_d_k, D_null_k, lam[start + k], p, tau_k);
+            tau_chunk[0][k] = tau_k[0];
+            tau_chunk[1][k] = tau_k[1];
+            tau_chunk[2][k] = tau_k[2];
+        }
+        for (k = 0; k < n; ++k) {
+            tau[3 * (start + k) + 0] = tau_chunk[0][k];
+            tau[3 * (start + k) + 1] = tau_chunk[1][k];
+            tau[3 * (start + k) + 2] = tau_chunk[2][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_joint_pd_nullspace_damping_static(q + 3 * i, dq + 3 * i, q_d + 3 * i, K_p + 9 * i, K_d + 9 * i, D_null + 9 * i, lam[i], p, tau + 3 * i);
+    }
+#endif
+}
+
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s)
 {
 #ifdef ARM3_BATCH_SIMD

@@ -873,6 +873,72 @@ int main(int argc, char **argv)
         {
             arm3_real q[3];
             arm3_real dq[3];
+            arm3_real q_d[3];
+            arm3_real K_p[9];
+            arm3_real K_d[9];
+            arm3_real D_null[9];
+            arm3_real lam[1];
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, q_d, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_p, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_d, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            arm3_joint_pd_nullspace_damping(q, dq, q_d, K_p, K_d, D_null, lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_joint_pd_nullspace_damping: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real q_d[3];
+            arm3_real K_p[9];
+            arm3_real K_d[9];
+            arm3_real D_null[9];
+            arm3_real lam[1];
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, q_d, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_p, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_d, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            arm3_joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_joint_pd_nullspace_damping_static: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
             arm3_observer_state s;
             int nonfinite = 0, bad = 0;
             rng.mode = (int)(next_u64(&rng) % 4);
@@ -1500,6 +1566,82 @@ int main(int argc, char **argv)
                 if (bad) {
                     if (failures < MAX_REPORTS)
                         printf("FAIL arm3_operational_space_control_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real q_d[3];
+            arm3_real K_p[9];
+            arm3_real K_d[9];
+            arm3_real D_null[9];
+            arm3_real lam[1];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, q_d, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_p, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_d, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_joint_pd_nullspace_damping_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, D_null, lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_joint_pd_nullspace_damping_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real q_d[3];
+            arm3_real K_p[9];
+            arm3_real K_d[9];
+            arm3_real D_null[9];
+            arm3_real lam[1];
+            int j;
+            arm3_real tau[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, q_d, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_p, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, K_d, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, D_null, 9, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, lam, 1, CHECK_REGULARISER, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_joint_pd_nullspace_damping_static_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, D_null, lam[0], pp, tau);
+            bad += check_finite(tau, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_joint_pd_nullspace_damping_static_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
                     ++failures;
                 }
             }

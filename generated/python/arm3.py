@@ -2379,6 +2379,321 @@ def operational_space_control(q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=
     return tau
 
 
+def joint_pd_nullspace_damping(q, dq, q_d, K_p, K_d, D_null, lam=0.001, *, params=None):
+    """tau = -K_p (q - q_d) - K_d dq + g(q) - N D_null dq with the dynamically consistent projector (Task 16 read in joint space: the joint PD of 2.2.1 plus the nullspace damping of 2.5.3).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        q_d (..., 3): joint target (rad)
+        K_p (..., 3, 3): joint stiffness (N m/rad)
+        K_d (..., 3, 3): joint damping (N m s/rad)
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    q = _as_input(q, (3,), 'joint_pd_nullspace_damping', 'q')
+    dq = _as_input(dq, (3,), 'joint_pd_nullspace_damping', 'dq')
+    q_d = _as_input(q_d, (3,), 'joint_pd_nullspace_damping', 'q_d')
+    K_p = _as_input(K_p, (3, 3), 'joint_pd_nullspace_damping', 'K_p')
+    K_d = _as_input(K_d, (3, 3), 'joint_pd_nullspace_damping', 'K_d')
+    D_null = _as_input(D_null, (3, 3), 'joint_pd_nullspace_damping', 'D_null')
+    lam = _as_input(lam, (), 'joint_pd_nullspace_damping', 'lam')
+    params = _as_params(params, 'joint_pd_nullspace_damping')
+    _warn_if_zero(lam, 'joint_pd_nullspace_damping', 'lam')
+    batch = _batch_shape('joint_pd_nullspace_damping', ('q', q, 1), ('dq', dq, 1), ('q_d', q_d, 1), ('K_p', K_p, 2), ('K_d', K_d, 2), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    q_d1 = q_d[..., 0]
+    q_d2 = q_d[..., 1]
+    q_d3 = q_d[..., 2]
+    K_p_1_1 = K_p[..., 0, 0]
+    K_p_1_2 = K_p[..., 0, 1]
+    K_p_1_3 = K_p[..., 0, 2]
+    K_p_2_1 = K_p[..., 1, 0]
+    K_p_2_2 = K_p[..., 1, 1]
+    K_p_2_3 = K_p[..., 1, 2]
+    K_p_3_1 = K_p[..., 2, 0]
+    K_p_3_2 = K_p[..., 2, 1]
+    K_p_3_3 = K_p[..., 2, 2]
+    K_d_1_1 = K_d[..., 0, 0]
+    K_d_1_2 = K_d[..., 0, 1]
+    K_d_1_3 = K_d[..., 0, 2]
+    K_d_2_1 = K_d[..., 1, 0]
+    K_d_2_2 = K_d[..., 1, 1]
+    K_d_2_3 = K_d[..., 1, 2]
+    K_d_3_1 = K_d[..., 2, 0]
+    K_d_3_2 = K_d[..., 2, 1]
+    K_d_3_3 = K_d[..., 2, 2]
+    D_null_1_1 = D_null[..., 0, 0]
+    D_null_1_2 = D_null[..., 0, 1]
+    D_null_1_3 = D_null[..., 0, 2]
+    D_null_2_1 = D_null[..., 1, 0]
+    D_null_2_2 = D_null[..., 1, 1]
+    D_null_2_3 = D_null[..., 1, 2]
+    D_null_3_1 = D_null[..., 2, 0]
+    D_null_3_2 = D_null[..., 2, 1]
+    D_null_3_3 = D_null[..., 2, 2]
+    lam = lam
+    _tmp0 = numpy.cos(q1)
+    _tmp1 = numpy.sin(q2)
+    _tmp2 = numpy.cos(q2)
+    _tmp3 = numpy.sin(q1)
+    _tmp4 = numpy.sin(q3)
+    _tmp5 = numpy.cos(q3)
+    _tmp6 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp7 = _tmp6*l2
+    _tmp8 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp9 = -_tmp4*_tmp8 + _tmp5*_tmp6
+    _tmp10 = _tmp9*l3
+    _tmp11 = _tmp10 + _tmp7
+    _tmp12 = m3*r3
+    _tmp13 = -_tmp1*_tmp4 + _tmp2*_tmp5
+    _tmp14 = _tmp12*_tmp13*l1
+    _tmp15 = _tmp2*l1
+    _tmp16 = m2*r2
+    _tmp17 = _tmp15*_tmp16
+    _tmp18 = _tmp15*l2*m3
+    _tmp19 = _tmp12*_tmp5*l2
+    _tmp20 = I3 + m3*r3**2
+    _tmp21 = I2 + 2.0*_tmp19 + _tmp20 + l2**2*m3 + m2*r2**2
+    _tmp22 = _tmp14 + _tmp17 + _tmp18 + _tmp21
+    _tmp23 = l1**2
+    _tmp24 = _tmp14 + _tmp17 + _tmp18
+    _tmp25 = 1.0/(I1 + _tmp21 + _tmp23*m2 + _tmp23*m3 + 2.0*_tmp24 + m1*r1**2)
+    _tmp26 = 1.0/(_tmp21 - _tmp22**2*_tmp25)
+    _tmp27 = _tmp19 + _tmp20
+    _tmp28 = _tmp14 + _tmp27
+    _tmp29 = _tmp22*_tmp25
+    _tmp30 = _tmp27 - _tmp28*_tmp29
+    _tmp31 = 1.0/(_tmp20 - _tmp25*_tmp28**2 - _tmp26*_tmp30**2)
+    _tmp32 = _tmp4*_tmp6 + _tmp5*_tmp8
+    _tmp33 = _tmp32*l3
+    _tmp34 = _tmp33 + _tmp8*l2
+    _tmp35 = _tmp3*l1 + _tmp34
+    _tmp36 = -_tmp35
+    _tmp37 = _tmp29*_tmp36 + _tmp34
+    _tmp38 = _tmp26*_tmp30
+    _tmp39 = _tmp25*_tmp36
+    _tmp40 = _tmp31*(-_tmp28*_tmp39 - _tmp33 + _tmp37*_tmp38)
+    _tmp41 = _tmp26*(-_tmp30*_tmp40 - _tmp37)
+    _tmp42 = -_tmp22*_tmp41 - _tmp28*_tmp40 - _tmp35
+    _tmp43 = _tmp0*l1
+    _tmp44 = _tmp11 + _tmp43
+    _tmp45 = _tmp25*_tmp44
+    _tmp46 = _tmp10*_tmp40 + _tmp11*_tmp41 + _tmp42*_tmp45
+    _tmp47 = -_tmp46
+    _tmp48 = -_tmp34
+    _tmp49 = _tmp11 - _tmp29*_tmp44
+    _tmp50 = _tmp31*(-_tmp28*_tmp45 - _tmp38*_tmp49 + _tmp9*l3)
+    _tmp51 = _tmp26*(-_tmp30*_tmp50 + _tmp49)
+    _tmp52 = -_tmp22*_tmp51 - _tmp28*_tmp50 + _tmp44
+    _tmp53 = -_tmp33*_tmp50 + _tmp39*_tmp52 + _tmp48*_tmp51
+    _tmp54 = lam**2
+    _tmp55 = _tmp10*_tmp50 + _tmp11*_tmp51 + _tmp45*_tmp52 + _tmp54
+    _tmp56 = -_tmp33*_tmp40 + _tmp39*_tmp42 + _tmp41*_tmp48 + _tmp54
+    _tmp57 = 1.0/(-_tmp46*_tmp53 + _tmp55*_tmp56)
+    _tmp58 = _tmp44*_tmp57
+    _tmp59 = _tmp36*_tmp57
+    _tmp60 = _tmp47*_tmp58 + _tmp55*_tmp59
+    _tmp61 = _tmp25*_tmp42
+    _tmp62 = -_tmp53
+    _tmp63 = _tmp56*_tmp58 + _tmp59*_tmp62
+    _tmp64 = _tmp25*_tmp52
+    _tmp65 = _tmp60*_tmp61 + _tmp63*_tmp64 + (-1.0)
+    _tmp66 = _tmp41*_tmp60 + _tmp51*_tmp63
+    _tmp67 = _tmp40*_tmp60 + _tmp50*_tmp63
+    _tmp68 = q1 - q_d1
+    _tmp69 = q2 - q_d2
+    _tmp70 = q3 - q_d3
+    _tmp71 = _tmp43*g0
+    _tmp72 = _tmp12*_tmp9*g0 + _tmp16*_tmp6*g0 + _tmp7*g0*m3
+    _tmp73 = _tmp11*_tmp57
+    _tmp74 = _tmp48*_tmp57
+    _tmp75 = _tmp47*_tmp73 + _tmp55*_tmp74
+    _tmp76 = _tmp56*_tmp73 + _tmp62*_tmp74
+    _tmp77 = _tmp61*_tmp75 + _tmp64*_tmp76
+    _tmp78 = _tmp41*_tmp75 + _tmp51*_tmp76 + (-1.0)
+    _tmp79 = _tmp40*_tmp75 + _tmp50*_tmp76
+    _tmp80 = _tmp10*_tmp57
+    _tmp81 = _tmp33*_tmp57
+    _tmp82 = _tmp47*_tmp80 - _tmp55*_tmp81
+    _tmp83 = _tmp56*_tmp80 - _tmp62*_tmp81
+    _tmp84 = _tmp61*_tmp82 + _tmp64*_tmp83
+    _tmp85 = _tmp41*_tmp82 + _tmp51*_tmp83
+    _tmp86 = _tmp40*_tmp82 + _tmp50*_tmp83 + (-1.0)
+    tau = numpy.empty(batch + (3,))
+    tau[..., 0] = -K_d_1_1*dq1 - K_d_1_2*dq2 - K_d_1_3*dq3 - K_p_1_1*_tmp68 - K_p_1_2*_tmp69 - K_p_1_3*_tmp70 + _tmp0*g0*m1*r1 + _tmp71*m2 + _tmp71*m3 + _tmp72 + dq1*(D_null_1_1*_tmp65 + D_null_2_1*_tmp66 + D_null_3_1*_tmp67) + dq2*(D_null_1_2*_tmp65 + D_null_2_2*_tmp66 + D_null_3_2*_tmp67) + dq3*(D_null_1_3*_tmp65 + D_null_2_3*_tmp66 + D_null_3_3*_tmp67)
+    tau[..., 1] = -K_d_2_1*dq1 - K_d_2_2*dq2 - K_d_2_3*dq3 - K_p_2_1*_tmp68 - K_p_2_2*_tmp69 - K_p_2_3*_tmp70 + _tmp72 + dq1*(D_null_1_1*_tmp77 + D_null_2_1*_tmp78 + D_null_3_1*_tmp79) + dq2*(D_null_1_2*_tmp77 + D_null_2_2*_tmp78 + D_null_3_2*_tmp79) + dq3*(D_null_1_3*_tmp77 + D_null_2_3*_tmp78 + D_null_3_3*_tmp79)
+    tau[..., 2] = -K_d_3_1*dq1 - K_d_3_2*dq2 - K_d_3_3*dq3 - K_p_3_1*_tmp68 - K_p_3_2*_tmp69 - K_p_3_3*_tmp70 + _tmp9*g0*m3*r3 + dq1*(D_null_1_1*_tmp84 + D_null_2_1*_tmp85 + D_null_3_1*_tmp86) + dq2*(D_null_1_2*_tmp84 + D_null_2_2*_tmp85 + D_null_3_2*_tmp86) + dq3*(D_null_1_3*_tmp84 + D_null_2_3*_tmp85 + D_null_3_3*_tmp86)
+    return tau
+
+
+def joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam=0.001, *, params=None):
+    """As joint_pd_nullspace_damping with the static projector I - Jt^T Jpinv^T.
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        q_d (..., 3): joint target (rad)
+        K_p (..., 3, 3): joint stiffness (N m/rad)
+        K_d (..., 3, 3): joint damping (N m s/rad)
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    q = _as_input(q, (3,), 'joint_pd_nullspace_damping_static', 'q')
+    dq = _as_input(dq, (3,), 'joint_pd_nullspace_damping_static', 'dq')
+    q_d = _as_input(q_d, (3,), 'joint_pd_nullspace_damping_static', 'q_d')
+    K_p = _as_input(K_p, (3, 3), 'joint_pd_nullspace_damping_static', 'K_p')
+    K_d = _as_input(K_d, (3, 3), 'joint_pd_nullspace_damping_static', 'K_d')
+    D_null = _as_input(D_null, (3, 3), 'joint_pd_nullspace_damping_static', 'D_null')
+    lam = _as_input(lam, (), 'joint_pd_nullspace_damping_static', 'lam')
+    params = _as_params(params, 'joint_pd_nullspace_damping_static')
+    _warn_if_zero(lam, 'joint_pd_nullspace_damping_static', 'lam')
+    batch = _batch_shape('joint_pd_nullspace_damping_static', ('q', q, 1), ('dq', dq, 1), ('q_d', q_d, 1), ('K_p', K_p, 2), ('K_d', K_d, 2), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    q_d1 = q_d[..., 0]
+    q_d2 = q_d[..., 1]
+    q_d3 = q_d[..., 2]
+    K_p_1_1 = K_p[..., 0, 0]
+    K_p_1_2 = K_p[..., 0, 1]
+    K_p_1_3 = K_p[..., 0, 2]
+    K_p_2_1 = K_p[..., 1, 0]
+    K_p_2_2 = K_p[..., 1, 1]
+    K_p_2_3 = K_p[..., 1, 2]
+    K_p_3_1 = K_p[..., 2, 0]
+    K_p_3_2 = K_p[..., 2, 1]
+    K_p_3_3 = K_p[..., 2, 2]
+    K_d_1_1 = K_d[..., 0, 0]
+    K_d_1_2 = K_d[..., 0, 1]
+    K_d_1_3 = K_d[..., 0, 2]
+    K_d_2_1 = K_d[..., 1, 0]
+    K_d_2_2 = K_d[..., 1, 1]
+    K_d_2_3 = K_d[..., 1, 2]
+    K_d_3_1 = K_d[..., 2, 0]
+    K_d_3_2 = K_d[..., 2, 1]
+    K_d_3_3 = K_d[..., 2, 2]
+    D_null_1_1 = D_null[..., 0, 0]
+    D_null_1_2 = D_null[..., 0, 1]
+    D_null_1_3 = D_null[..., 0, 2]
+    D_null_2_1 = D_null[..., 1, 0]
+    D_null_2_2 = D_null[..., 1, 1]
+    D_null_2_3 = D_null[..., 1, 2]
+    D_null_3_1 = D_null[..., 2, 0]
+    D_null_3_2 = D_null[..., 2, 1]
+    D_null_3_3 = D_null[..., 2, 2]
+    lam = lam
+    _tmp0 = numpy.cos(q1)
+    _tmp1 = numpy.sin(q2)
+    _tmp2 = numpy.cos(q2)
+    _tmp3 = numpy.sin(q1)
+    _tmp4 = numpy.sin(q3)
+    _tmp5 = numpy.cos(q3)
+    _tmp6 = lam**2
+    _tmp7 = l1**2
+    _tmp8 = l2**2
+    _tmp9 = 2.0*_tmp8
+    _tmp10 = l3**2
+    _tmp11 = 3.0*_tmp10
+    _tmp12 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp13 = _tmp12*l2
+    _tmp14 = _tmp3*l1
+    _tmp15 = 2.0*_tmp14
+    _tmp16 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp17 = _tmp12*_tmp5 + _tmp16*_tmp4
+    _tmp18 = _tmp17*l3
+    _tmp19 = _tmp11*_tmp17**2 + _tmp12**2*_tmp9 + _tmp13*_tmp15 + 4.0*_tmp13*_tmp18 + _tmp15*_tmp18 + _tmp3**2*_tmp7
+    _tmp20 = _tmp19 + _tmp6
+    _tmp21 = _tmp0*l1
+    _tmp22 = _tmp16*l2
+    _tmp23 = -_tmp12*_tmp4 + _tmp16*_tmp5
+    _tmp24 = _tmp23*l3
+    _tmp25 = _tmp22 + _tmp24
+    _tmp26 = _tmp21 + _tmp25
+    _tmp27 = _tmp1*_tmp5 + _tmp2*_tmp4
+    _tmp28 = _tmp27*l1*l3
+    _tmp29 = 2.0*_tmp21
+    _tmp30 = _tmp0**2*_tmp7 + _tmp11*_tmp23**2 + _tmp16**2*_tmp9 + 4.0*_tmp22*_tmp24 + _tmp22*_tmp29 + _tmp24*_tmp29
+    _tmp31 = 1.0/(_tmp10*_tmp4**2*_tmp8 + _tmp6*(_tmp19 + _tmp30) + lam**4 + (_tmp28 + _tmp4*l2*l3)**2 + (_tmp1*l1*l2 + _tmp28)**2)
+    _tmp32 = _tmp26*_tmp31
+    _tmp33 = _tmp13*_tmp24 + _tmp18*_tmp22
+    _tmp34 = _tmp0*_tmp3*_tmp7 + _tmp11*_tmp17*_tmp23 + _tmp12*_tmp16*_tmp9 + _tmp13*_tmp21 + _tmp14*_tmp22 + _tmp14*_tmp24 + _tmp18*_tmp21 + 2.0*_tmp33
+    _tmp35 = _tmp13 + _tmp18
+    _tmp36 = -_tmp14 - _tmp35
+    _tmp37 = _tmp31*_tmp36
+    _tmp38 = _tmp20*_tmp32 + _tmp34*_tmp37
+    _tmp39 = _tmp30 + _tmp6
+    _tmp40 = _tmp32*_tmp34 + _tmp37*_tmp39
+    _tmp41 = _tmp26*_tmp38 + _tmp36*_tmp40 + (-1.0)
+    _tmp42 = _tmp25*_tmp31
+    _tmp43 = -_tmp35
+    _tmp44 = _tmp31*_tmp43
+    _tmp45 = _tmp20*_tmp42 + _tmp34*_tmp44
+    _tmp46 = _tmp34*_tmp42 + _tmp39*_tmp44
+    _tmp47 = _tmp26*_tmp45 + _tmp36*_tmp46
+    _tmp48 = _tmp24*_tmp31
+    _tmp49 = _tmp18*_tmp31
+    _tmp50 = _tmp20*_tmp48 - _tmp34*_tmp49
+    _tmp51 = _tmp34*_tmp48 - _tmp39*_tmp49
+    _tmp52 = _tmp26*_tmp50 + _tmp36*_tmp51
+    _tmp53 = q1 - q_d1
+    _tmp54 = q2 - q_d2
+    _tmp55 = q3 - q_d3
+    _tmp56 = g0*m2
+    _tmp57 = g0*m3
+    _tmp58 = _tmp16*_tmp56*r2 + _tmp22*_tmp57 + _tmp23*_tmp57*r3
+    _tmp59 = _tmp25*_tmp38 + _tmp40*_tmp43
+    _tmp60 = _tmp25*_tmp45 + _tmp43*_tmp46 + (-1.0)
+    _tmp61 = _tmp25*_tmp50 + _tmp43*_tmp51
+    _tmp62 = -_tmp18*_tmp40 + _tmp24*_tmp38
+    _tmp63 = -_tmp18*_tmp46 + _tmp24*_tmp45
+    _tmp64 = -_tmp18*_tmp51 + _tmp23*_tmp50*l3 + (-1.0)
+    tau = numpy.empty(batch + (3,))
+    tau[..., 0] = -K_d_1_1*dq1 - K_d_1_2*dq2 - K_d_1_3*dq3 - K_p_1_1*_tmp53 - K_p_1_2*_tmp54 - K_p_1_3*_tmp55 + _tmp0*g0*m1*r1 + _tmp21*_tmp56 + _tmp21*_tmp57 + _tmp58 + dq1*(D_null_1_1*_tmp41 + D_null_2_1*_tmp47 + D_null_3_1*_tmp52) + dq2*(D_null_1_2*_tmp41 + D_null_2_2*_tmp47 + D_null_3_2*_tmp52) + dq3*(D_null_1_3*_tmp41 + D_null_2_3*_tmp47 + D_null_3_3*_tmp52)
+    tau[..., 1] = -K_d_2_1*dq1 - K_d_2_2*dq2 - K_d_2_3*dq3 - K_p_2_1*_tmp53 - K_p_2_2*_tmp54 - K_p_2_3*_tmp55 + _tmp58 + dq1*(D_null_1_1*_tmp59 + D_null_2_1*_tmp60 + D_null_3_1*_tmp61) + dq2*(D_null_1_2*_tmp59 + D_null_2_2*_tmp60 + D_null_3_2*_tmp61) + dq3*(D_null_1_3*_tmp59 + D_null_2_3*_tmp60 + D_null_3_3*_tmp61)
+    tau[..., 2] = -K_d_3_1*dq1 - K_d_3_2*dq2 - K_d_3_3*dq3 - K_p_3_1*_tmp53 - K_p_3_2*_tmp54 - K_p_3_3*_tmp55 + _tmp23*g0*m3*r3 + dq1*(D_null_1_1*_tmp62 + D_null_2_1*_tmp63 + D_null_3_1*_tmp64) + dq2*(D_null_1_2*_tmp62 + D_null_2_2*_tmp63 + D_null_3_2*_tmp64) + dq3*(D_null_1_3*_tmp62 + D_null_2_3*_tmp63 + D_null_3_3*_tmp64)
+    return tau
+
+
 def observer_init(q, dq, *, params=None):
     """Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
 

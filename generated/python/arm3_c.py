@@ -160,6 +160,8 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_joint_pd_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_joint_pd_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose);
@@ -192,6 +194,8 @@ void arm3_complete_control_batch(size_t count, const arm3_real *q, const arm3_re
 void arm3_complete_control_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *D_null, const arm3_real *k_s, const arm3_real *m_threshold, const arm3_real *eps, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_operational_space_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *b, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_joint_pd_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_joint_pd_nullspace_damping_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
@@ -212,6 +216,8 @@ void arm3_complete_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3]
 void arm3_complete_control_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_complete_control_report_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_operational_space_control_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_joint_pd_nullspace_damping_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_joint_pd_nullspace_damping_static_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_observer_init_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 """
@@ -730,6 +736,52 @@ class Library:
         self._call(self.lib.arm3_operational_space_control_batch, batch, (q, dq, x_d, K, D, b, D_null, lam), params, (tau,), False)
         return tau
 
+    def joint_pd_nullspace_damping(self, q, dq, q_d, K_p, K_d, D_null, lam=0.001, *, params=None):
+        """tau = -K_p (q - q_d) - K_d dq + g(q) - N D_null dq with the dynamically consistent projector (Task 16 read in joint space: the joint PD of 2.2.1 plus the nullspace damping of 2.5.3). One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'joint_pd_nullspace_damping', 'q')
+        dq = _as_input(dq, (3,), 'joint_pd_nullspace_damping', 'dq')
+        q_d = _as_input(q_d, (3,), 'joint_pd_nullspace_damping', 'q_d')
+        K_p = _as_input(K_p, (3, 3), 'joint_pd_nullspace_damping', 'K_p')
+        K_d = _as_input(K_d, (3, 3), 'joint_pd_nullspace_damping', 'K_d')
+        D_null = _as_input(D_null, (3, 3), 'joint_pd_nullspace_damping', 'D_null')
+        lam = _as_input(lam, (), 'joint_pd_nullspace_damping', 'lam')
+        params = _as_params(params, 'joint_pd_nullspace_damping')
+        _warn_if_zero(lam, 'joint_pd_nullspace_damping', 'lam')
+        batch = _batch_shape('joint_pd_nullspace_damping', ('q', q, 1), ('dq', dq, 1), ('q_d', q_d, 1), ('K_p', K_p, 2), ('K_d', K_d, 2), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        q_d = self._contiguous(q_d, batch, (3,))
+        K_p = self._contiguous(K_p, batch, (3, 3))
+        K_d = self._contiguous(K_d, batch, (3, 3))
+        D_null = self._contiguous(D_null, batch, (3, 3))
+        lam = self._contiguous(lam, batch, ())
+        tau = numpy.empty(batch + (3,), dtype=self.dtype)
+        self._call(self.lib.arm3_joint_pd_nullspace_damping_batch, batch, (q, dq, q_d, K_p, K_d, D_null, lam), params, (tau,), False)
+        return tau
+
+    def joint_pd_nullspace_damping_static(self, q, dq, q_d, K_p, K_d, D_null, lam=0.001, *, params=None):
+        """As joint_pd_nullspace_damping with the static projector I - Jt^T Jpinv^T. One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'joint_pd_nullspace_damping_static', 'q')
+        dq = _as_input(dq, (3,), 'joint_pd_nullspace_damping_static', 'dq')
+        q_d = _as_input(q_d, (3,), 'joint_pd_nullspace_damping_static', 'q_d')
+        K_p = _as_input(K_p, (3, 3), 'joint_pd_nullspace_damping_static', 'K_p')
+        K_d = _as_input(K_d, (3, 3), 'joint_pd_nullspace_damping_static', 'K_d')
+        D_null = _as_input(D_null, (3, 3), 'joint_pd_nullspace_damping_static', 'D_null')
+        lam = _as_input(lam, (), 'joint_pd_nullspace_damping_static', 'lam')
+        params = _as_params(params, 'joint_pd_nullspace_damping_static')
+        _warn_if_zero(lam, 'joint_pd_nullspace_damping_static', 'lam')
+        batch = _batch_shape('joint_pd_nullspace_damping_static', ('q', q, 1), ('dq', dq, 1), ('q_d', q_d, 1), ('K_p', K_p, 2), ('K_d', K_d, 2), ('D_null', D_null, 2), ('lam', lam, 0), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        q_d = self._contiguous(q_d, batch, (3,))
+        K_p = self._contiguous(K_p, batch, (3, 3))
+        K_d = self._contiguous(K_d, batch, (3, 3))
+        D_null = self._contiguous(D_null, batch, (3, 3))
+        lam = self._contiguous(lam, batch, ())
+        tau = numpy.empty(batch + (3,), dtype=self.dtype)
+        self._call(self.lib.arm3_joint_pd_nullspace_damping_static_batch, batch, (q, dq, q_d, K_p, K_d, D_null, lam), params, (tau,), False)
+        return tau
+
     def observer_init(self, q, dq, *, params=None):
         """Start the momentum observer: sigma = p(q, dq), tau_hat = 0. One C call per batch (per state with batched params); see arm3.py."""
         q = _as_input(q, (3,), 'observer_init', 'q')
@@ -1228,6 +1280,44 @@ def operational_space_control(q, dq, x_d, K, D, b, D_null, lam=0.001, *, params=
     Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().operational_space_control(q, dq, x_d, K, D, b, D_null, lam, params=params)
+
+
+def joint_pd_nullspace_damping(q, dq, q_d, K_p, K_d, D_null, lam=0.001, *, params=None):
+    """tau = -K_p (q - q_d) - K_d dq + g(q) - N D_null dq with the dynamically consistent projector (Task 16 read in joint space: the joint PD of 2.2.1 plus the nullspace damping of 2.5.3).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        q_d (..., 3): joint target (rad)
+        K_p (..., 3, 3): joint stiffness (N m/rad)
+        K_d (..., 3, 3): joint damping (N m s/rad)
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by lam (default 0.001): inverts Jt M^-1 Jt^T + lam^2 I; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    return _default().joint_pd_nullspace_damping(q, dq, q_d, K_p, K_d, D_null, lam, params=params)
+
+
+def joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam=0.001, *, params=None):
+    """As joint_pd_nullspace_damping with the static projector I - Jt^T Jpinv^T.
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        q_d (..., 3): joint target (rad)
+        K_p (..., 3, 3): joint stiffness (N m/rad)
+        K_d (..., 3, 3): joint damping (N m s/rad)
+        D_null (..., 3, 3): nullspace joint damping (N m s/rad)
+        lam scalar or (...): damping of the 2x2 Gram matrix inverse (m)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        tau (..., 3): joint torque command (N m)
+    Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
+    """
+    return _default().joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam, params=params)
 
 
 def observer_init(q, dq, *, params=None):

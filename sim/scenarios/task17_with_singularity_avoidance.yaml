@@ -10,6 +10,8 @@
 # report's measure only: with q3 ~ 86 deg this arm's exact m stays >= 0.22.
 # - m_threshold = 0.25 l1 l2 (Problem 2.5.5) = 0.25 (1/3 m)(1/3 m) = 1/36 m^2,
 #   written out to double precision; a test checks it against the robot file.
+#   It is 25 % of the report's m_kin maximum l1 l2, and 9.5 % of this arm's true
+#   manipulability maximum 0.2927 m^2 (docs/errata.md erratum 15).
 #   Avoidance acts while m_kin < m_threshold, i.e. |sin q2| < 0.25 (|q2| < 14.5 deg).
 # - k_s = 1e-3 in U = k_s / (2 (m_kin^2 + eps)): the weakest decade that keeps
 #   m_kin above half the threshold (0.125 l1 l2 = 0.0139 m^2, |q2| > 7.2 deg,

@@ -14,9 +14,13 @@ that uses it (tolerances.py for those several families share):
   nullspace     Task 16       nullspace damping and TCP interference
   singularity   Task 17       singularity avoidance
   response      (5, 7, 9)     step-response classes shared by joint and Cartesian tasks
+  friction      (2, 3; all)   the plant friction the report never gives: Task 2's settling and
+                              Task 3's peak at second 5 (checks added to those tasks), and the
+                              reading of every task's checks across the b of sim/friction.py
 """
 
 from .check import Check
+from .friction import FRICTION_KINDS, reading
 from .nullspace import SELF_MOTION_SPEED, TASK16_PAIRS, TASK16_TCP_BOUND, task16_tcp_gaps
 from .observer import DETECTION_FRACTION, PENETRATION_BOUND_M
 from .singularity import AVOIDANCE_M_BOUND, REPORT_AVOIDANCE_M_FRACTION
@@ -27,6 +31,7 @@ __all__ = [
     "Check",
     "Context",
     "DETECTION_FRACTION",
+    "FRICTION_KINDS",
     "PENETRATION_BOUND_M",
     "REPORT_AVOIDANCE_M_FRACTION",
     "SELF_MOTION_SPEED",
@@ -34,6 +39,7 @@ __all__ = [
     "TASK16_TCP_BOUND",
     "TASKS",
     "TaskSummary",
+    "reading",
     "summarize",
     "task16_tcp_gaps",
 ]

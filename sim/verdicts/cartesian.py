@@ -8,11 +8,12 @@ import dataclasses
 import math
 
 import numpy as np
+import scipy.linalg
 
 from ..run import simulate
-from .check import check
+from .check import UNDETERMINED, Check, check, plain
 from .response import classify, tcp_metric
-from .runs import stated
+from .runs import gain_text, stated, uniform_text
 from .tolerances import FINAL_POSITION_TOL_M
 
 # Ours: det J agrees with the report's value (printed to 4 decimals, Figures
@@ -22,6 +23,14 @@ DET_TOL = 5e-4
 # Ours: Task 9's what-if, run when the "oscillatory" gains do not oscillate, to
 # name the cause: the same run with this fraction of the plant's joint friction.
 WHAT_IF_FRICTION_FRACTION = 0.1
+# Ours: the plant frictions b (N m s/rad, every joint) Task 8's reachable run is repeated at: its rest
+# posture on the target drifts along the self-motion, and b decides where that drift stops.
+TASK8_FRICTION_SWEEP = (0.0, 0.5, 1.0, 1.5, 2.0)
+SELF_MOTION_ANGLES = 3600  # ours: TCP orientations sampled to trace the postures with the TCP on x_d
+# Ours: Task 9's gains are "critically damped" when damping ratio 1 lies within this of the range of
+# their linearised TCP damping ratios (over the postures the task's runs pass).
+CRITICAL_ZETA_BAND = 0.1
+POSTURE_STRIDE = 10  # ours: every this-many-th row of each Task 9 run is a posture the damping ratios are taken at
 
 CARTESIAN_KINDS = {"oscillatory": ("oscillatory",), "over": ("overdamped",)}
 _ORDINALS = {2: "half", 3: "third", 4: "quarter", 5: "fifth", 10: "tenth"}
@@ -88,13 +97,132 @@ def task_8(runs, ctx):
                 f": {np.linalg.norm(np.subtract(printed_tcp, r.gains.x_d)):.2f} m from x_d, so the printed "
                 "state is not the arm at rest reaching for the target"
             )
+        what = f"{r.scenario.name}: det J ({jac.shape[0]}x{jac.shape[1]}, rows x y phi) at rest"
+        if np.linalg.norm(r.gains.x_d) < reach and len(links) == 3:
+            out.append(_reachable_det(r, ctx, what, det, stated_det, why))
+        else:
+            out.append(check(what, det, stated_det, abs(det - stated_det) < DET_TOL, why))
+    return out
+
+
+def self_motion_dets(lengths, x_d, n: int = SELF_MOTION_ANGLES) -> np.ndarray:
+    """det J = l1 l2 sin q2 over the 3-link arm's postures with the TCP at x_d: the wrist at
+    x_d - l3 [cos phi, sin phi] for n orientations phi, both elbows where the wrist is reachable."""
+    l1, l2, l3 = lengths
+    phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
+    wrist = np.asarray(x_d, float)[None, :] - l3 * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    c2 = (np.sum(wrist**2, axis=1) - l1**2 - l2**2) / (2 * l1 * l2)
+    s2 = np.sqrt(1.0 - c2[np.abs(c2) <= 1.0] ** 2)
+    return np.concatenate([l1 * l2 * s2, -l1 * l2 * s2])
+
+
+def _reachable_det(r, ctx, what, det, stated_det, why) -> Check:
+    """The reachable target's det J at rest: the TCP task leaves the self-motion free, and where the arm
+    rests on it (so det J) is set by an unforced drift the plant friction b decides."""
+    sweep = {}
+    for b in TASK8_FRICTION_SWEEP:
+        run = r
+        if not np.allclose(r.scenario.joint_damping, b):
+            run = simulate(dataclasses.replace(r.scenario, joint_damping=np.full_like(r.scenario.joint_damping, b)))
+        sweep[b] = float(np.linalg.det(ctx.model(run).jacobian(run.trajectory.q[-1])))
+    lengths = [float(link.length) for link in r.scenario.robot.links]
+    on_target = self_motion_dets(lengths, r.gains.x_d)
+    lo, hi = float(on_target.min()), float(on_target.max())
+    inside = lo - DET_TOL <= stated_det <= hi + DET_TOL
+    text = (
+        f"undetermined by the task: the TCP task leaves the self-motion free, so the rest posture, and det J = "
+        f"l1 l2 sin q2 with it, comes from an unforced drift along the self-motion that the plant friction "
+        f"decides (the report gives none; ours b = {uniform_text(r.scenario.joint_damping)} N m s/rad): det J at "
+        f"t_end is {', '.join(f'{d:.4f} at b = {b:g}' for b, d in sweep.items())}; over every posture with the "
+        f"TCP on x_d det J takes every value in [{lo:.4f}, {hi:.4f}], and the report's {stated_det} is "
+        + ("one of them" if inside else "not among them")
+        + f" ({why})"
+    )
+    return Check(
+        what=what + f"; at t_end for b = {', '.join(f'{b:g}' for b in sweep)} N m s/rad; range on the target",
+        ours=plain({"det": det, "det_at_b": {f"{b:g}": d for b, d in sweep.items()}, "on_target": [lo, hi]}),
+        report=stated_det,
+        verdict=UNDETERMINED if inside else "differs",
+        reason=text,
+    )
+
+
+def tcp_damping_ratios(model, q, k, d) -> np.ndarray:
+    """The translational impedance's TCP modes linearised at each posture (rows of q), without the
+    plant's friction: Lambda x'' + D x' + K x = 0 with Lambda = (J M^-1 J^T)^-1; K v = w^2 Lambda v,
+    v^T Lambda v = 1, damping ratio v^T D v / (2 w) (exact when D is proportional, as for c I gains)."""
+    jt = np.asarray(model.jacobian(q))[:, :2, :]
+    mass = np.asarray(model.mass_matrix(q))
+    lam = np.linalg.inv(jt @ np.linalg.solve(mass, np.transpose(jt, (0, 2, 1))))
+    out = []
+    for lam_i in lam:
+        w2, v = scipy.linalg.eigh(k, lam_i)
+        out.append(np.einsum("ji,jk,ki->i", v, d, v) / (2 * np.sqrt(w2)))
+    return np.array(out)
+
+
+def _task9_damping(runs, ctx, checks) -> list:
+    """Each gain set's linearised TCP damping ratios over the postures of the task's runs, against its label."""
+    postures = np.concatenate([r.trajectory.q[::POSTURE_STRIDE] for r in runs])
+    ranges = {}
+    for r in runs:
+        z = tcp_damping_ratios(ctx.model(r), postures, r.gains.K, r.gains.D)
+        ranges[r.scenario.name] = (float(z.min()), float(z.max()))
+    label = {r.scenario.name: f"K = {gain_text(r.gains.K)}, D = {gain_text(r.gains.D)}" for r in runs}
+    settle = {r.scenario.name: c.ours[2] for r, c in zip(runs, checks)}
+    out = []
+    for r in runs:
+        name, kind = r.scenario.name, stated(r)["response"]
+        lo, hi = ranges[name]
+        others = "; ".join(
+            f"'{stated(o).get('response', '').replace('_', ' ')}' ({label[o.scenario.name]}): "
+            f"{ranges[o.scenario.name][0]:.2g}-{ranges[o.scenario.name][1]:.2g}"
+            for o in runs
+            if o is not r
+        )
+        if kind in CARTESIAN_KINDS["oscillatory"]:
+            ok = lo < 1.0
+        elif kind in CARTESIAN_KINDS["over"]:
+            ok = lo > 1.0
+        else:
+            ok = lo - CRITICAL_ZETA_BAND <= 1.0 <= hi + CRITICAL_ZETA_BAND
+        why = (
+            f"linearised TCP damping ratios {lo:.2g}-{hi:.2g} over the {len(postures)} postures of the task's runs "
+            f"(others: {others}; without the plant's friction, which only adds damping)"
+        )
+        more = [
+            o
+            for o in runs
+            if o is not r
+            and stated(o)["response"] in CARTESIAN_KINDS["over"]
+            and ranges[o.scenario.name][0] < lo
+            and ranges[o.scenario.name][1] < hi
+        ]
+        if not ok and kind not in CARTESIAN_KINDS["oscillatory"] and lo > 1.0:
+            why += f": over-damped in every mode, not {kind.replace('_', ' ')}"
+        for o in more:
+            ratio = (r.gains.D[0, 0] / np.sqrt(r.gains.K[0, 0])) / (o.gains.D[0, 0] / np.sqrt(o.gains.K[0, 0]))
+            why += (
+                f"; and more damped than the set the report calls over-damped ({label[o.scenario.name]}): at every "
+                f"posture each mode's ratio is (D/sqrt K) / (D'/sqrt K') = {ratio:.3g} times that set's, whatever "
+                f"the friction: the report mislabels the two. With {label[name]} the TCP settles "
+                + (f"at {settle[name]:.3g} s" if settle[name] is not None else "not within the run")
+                + f", with {label[o.scenario.name]} "
+                + (
+                    f"at {settle[o.scenario.name]:.3g} s"
+                    if settle[o.scenario.name] is not None
+                    else "not within the run"
+                )
+                + f": the first set is faster for its {np.sqrt(r.gains.K[0, 0] / o.gains.K[0, 0]):.3g} times higher "
+                "natural frequencies sqrt(K / Lambda), not for less damping"
+            )
         out.append(
-            check(
-                f"{r.scenario.name}: det J ({jac.shape[0]}x{jac.shape[1]}, rows x y phi) at rest",
-                det,
-                stated_det,
-                abs(det - stated_det) < DET_TOL,
-                why,
+            Check(
+                what=f"{name}: linearised TCP damping ratios (min, max over the task's postures) for its label",
+                ours=plain([lo, hi]),
+                report=kind,
+                verdict="matches" if ok else "differs",
+                reason=why,
             )
         )
     return out
@@ -102,6 +230,7 @@ def task_8(runs, ctx):
 
 def task_9(runs, ctx):
     checks = classify(runs, tcp_metric, CARTESIAN_KINDS)
+    damping = _task9_damping(runs, ctx, checks)
     for c, r in zip(checks, runs):
         if c.verdict == "differs" and stated(r)["response"] == "oscillatory":
             light = simulate(
@@ -114,4 +243,4 @@ def task_9(runs, ctx):
                 f"{fraction_words(WHAT_IF_FRICTION_FRACTION)} of it the same gains cross the target "
                 f"{swings} times"
             )
-    return checks
+    return checks + damping

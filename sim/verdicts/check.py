@@ -8,6 +8,20 @@ import numpy as np
 
 SIGNIFICANT_DIGITS = 6  # ours: numbers in summary.json are rounded to this many digits
 
+# Verdict kinds besides "matches" and "differs" (a Check's verdict field):
+UNDETERMINED = "undetermined by the task"  # the report's number is one of a set the task leaves open
+NO_CLAIM = "no claim in the report"  # the report states no result; the check states what our scenario shows
+DEPENDS_ON_GAINS = "depends on the gains"  # holds for some gains and not others (the reason says which)
+FAILS_OUR_BOUND = "fails our bound"  # no claim in the report, and our scenario misses our own bound
+VERDICT_KINDS = {
+    "matches": "our number agrees with the report's statement within the stated tolerance",
+    "differs": "our number disagrees with the report's statement; the reason says why",
+    UNDETERMINED: "the task does not determine the number: the report's is one of a set of outcomes, shown",
+    NO_CLAIM: "the report gives no result to compare with; the reason states what our scenario shows",
+    DEPENDS_ON_GAINS: "the statement holds for some controller gains and not for others; the reason gives the bound",
+    FAILS_OUR_BOUND: "the report gives no result; our scenario misses the bound we set for it",
+}
+
 
 @dataclass
 class Check:

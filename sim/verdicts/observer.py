@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import analysis
 from ..run import Run
-from .check import check
+from .check import DEPENDS_ON_GAINS, Check, check, plain
 from .runs import by_suffix, gain_text, stated, uniform_text
 from .tolerances import FINAL_POSITION_TOL_M
 
@@ -24,6 +24,12 @@ SETTLED_ESTIMATE_REL_TOL = 0.05  # ours: ... and then equals the true torque wit
 NOISE_RATIO = 5.0  # ours: Task 11's estimate is noisy when its rms is this many times Task 10's
 DETECTION_FRACTION = 0.5  # ours: Tasks 11/12 detect contact when |tau_hat| reaches this fraction of it
 NOISE_FREE_WALL_RUN = "task10_observer_wall"  # Task 11 compares its estimate noise with this run's
+# Task 10's wall run with Task 9's other gain set: the report does not give Task 10's gains, and its
+# contact time is a property of them.
+ALTERNATIVE_GAINS_WALL_RUN = "task10_observer_wall_gains_8_20"
+# Ours: another gain set's contact time within this fraction of the report's is "next to it" (the
+# report's timeline is that of gains like those), where the headline run's is not.
+CONTACT_TIME_NEAR_FRACTION = 0.1
 
 
 def noise_free_wall_run(ctx, task: int) -> Run:
@@ -65,18 +71,7 @@ def task_10(runs, ctx):
         )
     )
     t_c = analysis.contact_time(tw)
-    sooner = t_c is not None and t_c < st["contact_time"]
-    out.append(
-        check(
-            "contact time (s)",
-            t_c,
-            st["contact_time"],
-            t_c is not None and abs(t_c - st["contact_time"]) < CONTACT_TIME_TOL_S,
-            f"the report does not state Task {wall.scenario.task}'s controller gains; with ours (K = "
-            f"{gain_text(wall.gains.K)}, D = {gain_text(wall.gains.D)}{_gains_origin(ctx, wall)}) "
-            f"the TCP reaches the wall {'sooner' if sooner else 'later'}",
-        )
-    )
+    out += _contact_time(wall, [r for r in runs if r.scenario.name == ALTERNATIVE_GAINS_WALL_RUN], ctx)
     pen = float(tw.penetration.max())
     out.append(
         check(
@@ -152,6 +147,63 @@ def task_10(runs, ctx):
             "it decays to zero as the arm stops",
         )
     )
+    return out
+
+
+def _contact_time(wall: Run, alternatives: list[Run], ctx) -> list[Check]:
+    """The contact time of the headline wall run, and of the same run with another gain set: the report
+    gives no gains for Task 10, so its time says which gains its run had."""
+    rep = stated(wall)["contact_time"]
+    task = wall.scenario.task
+
+    def bare(r: Run) -> str:
+        return f"K = {gain_text(r.gains.K)}, D = {gain_text(r.gains.D)}"
+
+    def gains(r: Run) -> str:
+        return bare(r) + _gains_origin(ctx, r)
+
+    def at(t) -> str:
+        return "never touches the wall" if t is None else f"reaches the wall at {t:.3g} s"
+
+    t_c = analysis.contact_time(wall.trajectory)
+    times = {wall.scenario.name: t_c} | {a.scenario.name: analysis.contact_time(a.trajectory) for a in alternatives}
+    b = uniform_text(wall.scenario.joint_damping)
+    why = (
+        f"the report does not state Task {task}'s controller gains, and the contact time is a property of them "
+        f"(at b = {b} N m s/rad): with ours ({gains(wall)}) the TCP {at(t_c)}"
+        + "".join(f"; with {gains(a)} ({a.scenario.name}) it {at(times[a.scenario.name])}" for a in alternatives)
+        + f"; the report's run at {rep:g} s"
+    )
+    if t_c is not None and abs(t_c - rep) < CONTACT_TIME_TOL_S:
+        verdict = "matches"
+    else:
+        near = [
+            a
+            for a in alternatives
+            if times[a.scenario.name] is not None
+            and abs(times[a.scenario.name] - rep) <= CONTACT_TIME_NEAR_FRACTION * rep
+        ]
+        verdict = DEPENDS_ON_GAINS if near else "differs"
+        if near:
+            why += (
+                f": the report's timeline is that of gains like {bare(near[0])} "
+                f"({abs(times[near[0].scenario.name] - rep):.2g} s from it, within "
+                f"{CONTACT_TIME_NEAR_FRACTION:.0%}; {abs(t_c - rep):.2g} s with ours); the other checks use ours"
+            )
+    out = [Check(what="contact time (s)", ours=plain(t_c), report=rep, verdict=verdict, reason=why)]
+    for a in alternatives:
+        t_a = times[a.scenario.name]
+        out.append(
+            Check(
+                what=f"contact time (s) with {bare(a)} ({a.scenario.name})",
+                ours=plain(t_a),
+                report=rep,
+                verdict=verdict,
+                reason=f"the same run with these gains {at(t_a)}, "
+                + ("" if t_a is None else f"{abs(t_a - rep):.2g} s from the report's {rep:g} s; ")
+                + "see 'contact time (s)'",
+            )
+        )
     return out
 
 

@@ -11,13 +11,20 @@ from .runs import stated
 # many times or more oscillates; one crossing is allowed without oscillating (a
 # coupled response may overshoot once in one joint).
 OSCILLATION_CROSSINGS = 2
+# Ours: a well/critically damped or over-damped response overshoots its target by
+# no more than this (% of the step, worst coordinate); the report's claims for
+# those classes say "without overshoot" / "avoids overshoot", and a damped
+# second-order response does not overshoot at all.
+NO_OVERSHOOT_PCT = 2.0
 
 
 def classify(runs, metric, kinds):
     """Each run's response class from its step response: oscillatory when some
     coordinate swings across the target OSCILLATION_CROSSINGS times or more;
     otherwise the fastest settling run is the well/critically damped one and the
-    slower ones are over-damped. Overshoot alone does not decide."""
+    slower ones are over-damped, and neither overshoots by more than
+    NO_OVERSHOOT_PCT (one crossing with a large overshoot is not "critically
+    damped", whatever the crossings count says)."""
     out = []
     metrics = {r.scenario.name: metric(r) for r in runs}
     finite = [m["settle_time_s"] for m in metrics.values() if m["settle_time_s"] is not None]
@@ -31,10 +38,13 @@ def classify(runs, metric, kinds):
             ok, why = sw >= OSCILLATION_CROSSINGS, f"{sw} crossing(s) of the target: it does not oscillate"
         elif kind in kinds["over"]:
             ok = sw < OSCILLATION_CROSSINGS and (ts is None or (fastest is not None and ts > fastest))
-            why = f"{sw} crossing(s), settles at {ts} s (fastest run of the task: {fastest} s)"
+            why = f"{sw} crossing(s), settles {_at(ts)} (fastest run of the task: {_at(fastest)})"
         else:
             ok = sw < OSCILLATION_CROSSINGS and ts is not None and ts == fastest
-            why = f"{sw} crossing(s), settles at {ts} s (fastest run of the task: {fastest} s)"
+            why = f"{sw} crossing(s), settles {_at(ts)} (fastest run of the task: {_at(fastest)})"
+        if kind not in kinds["oscillatory"] and ov > NO_OVERSHOOT_PCT:
+            ok = False
+            why += f"; overshoots by {ov:.3g} % of the step (a response called {kind.replace('_', ' ')} does not overshoot)"
         out.append(
             check(
                 f"{r.scenario.name}: {kind} (crossings of the target, overshoot %, {band_pct} settling s)",
@@ -45,6 +55,11 @@ def classify(runs, metric, kinds):
             )
         )
     return out
+
+
+def _at(t) -> str:
+    """A settling time as the reasons write it (None: not within the run)."""
+    return "not within the run" if t is None else f"at {t:.4g} s"
 
 
 def joint_metric(r):

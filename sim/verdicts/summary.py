@@ -1,12 +1,14 @@
 """A task's summary: its runs' descriptions and its checks, from the task's
-verdict function (one per report task, in the family modules)."""
+verdict function (one per report task, in the family modules), then the
+friction-sensitive checks of friction.EXTRA_CHECKS; sim/friction.py attaches
+the task's friction part (its checks at each plant friction b)."""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
 from ..run import Run
-from . import cartesian, free_motion, joint, nullspace, observer, singularity
+from . import cartesian, free_motion, friction, joint, nullspace, observer, singularity
 from .check import Check, plain
 
 TASKS = {
@@ -26,24 +28,44 @@ TASKS = {
 }
 
 
+TASK_VERDICT_RULE = (
+    '"differs" when one of its checks differs; "matches" when all match; otherwise the other kind its '
+    'non-matching checks share (e.g. "undetermined by the task", "no claim in the report"), or those '
+    'kinds joined with " / " when they are several'
+)
+
+
+def task_verdict(verdicts) -> str:
+    """A task's verdict from its checks' verdicts: TASK_VERDICT_RULE."""
+    kinds = list(dict.fromkeys(verdicts))
+    if "differs" in kinds:
+        return "differs"
+    others = [k for k in kinds if k != "matches"]
+    return " / ".join(others) if others else "matches"
+
+
 @dataclass
 class TaskSummary:
     task: int
     runs: list[dict] = field(default_factory=list)
     checks: list[Check] = field(default_factory=list)
+    friction: dict | None = None  # the task's checks at each plant friction b (sim/friction.py)
 
     @property
     def verdict(self) -> str:
-        return "matches" if all(c.verdict == "matches" for c in self.checks) else "differs"
+        return task_verdict(c.verdict for c in self.checks)
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "task": self.task,
             "verdict": self.verdict,
             "reason": "; ".join(c.reason for c in self.checks if c.verdict != "matches"),
             "checks": [asdict(c) for c in self.checks],
             "runs": self.runs,
         }
+        if self.friction is not None:
+            out["friction"] = self.friction
+        return out
 
 
 class Context:
@@ -73,12 +95,12 @@ def summarize(task: int, runs: list[Run], ctx: Context) -> TaskSummary:
                 "dt": r.scenario.dt,
             }
         )
-    fn = TASKS.get(task)
-    if fn is not None:
+    fns = ((TASKS[task],) if task in TASKS else ()) + friction.EXTRA_CHECKS.get(task, ())
+    for fn in fns:
         try:
-            summary.checks = fn(runs, ctx)
+            summary.checks += fn(runs, ctx)
         except KeyError as exc:  # a task whose comparison run was not part of this report
-            summary.checks = [
+            summary.checks.append(
                 Check(
                     what="task comparison",
                     ours=None,
@@ -86,5 +108,5 @@ def summarize(task: int, runs: list[Run], ctx: Context) -> TaskSummary:
                     verdict="differs",
                     reason=f"incomplete: {exc.args[0]}",
                 )
-            ]
+            )
     return summary
