@@ -7,6 +7,7 @@
 #   make bindings-flags    print the compiler command of make bindings (derive/bindings.py's recipe)
 #   make check-generated   regenerate under three PYTHONHASHSEEDs and diff with generated/
 #   make codegen-bench     op counts, C vs Pinocchio timings, batched Python throughput
+#   make bench-model-terms arm3_model_terms vs the separate and _sc calls (and SymForce, SYMFORCE_PY=python)
 
 # The robot's C name, read from a robot file's top-level "name:" key (quotes stripped): the one parse of it
 # in the make rules (mk/*.mk use $(call robot_name,FILE) and CODEGEN_ROBOT).
@@ -123,6 +124,30 @@ codegen-bench: $(BENCH_DIR)/bench_pinocchio_params $(BENCH_DIR)/bench_pinocchio_
 	$(BENCH_DIR)/bench_pinocchio_params 2000 101 "parameters from the struct"
 	$(BENCH_DIR)/bench_pinocchio_folded 2000 101 "$(CODEGEN_MACRO)_FOLD_PARAMS"
 	$(PY) benchmarks/codegen/bench_batch.py 20000 9
+
+# The report's arm's model terms from q (benchmarks/codegen/bench_model_terms.c), every contender built
+# with the same flags, -O2 and -O3 -march=native, parameters from the struct and folded. SymForce's
+# contender needs a Python with symforce (SYMFORCE_PY=...; not a dependency of armgen): without it, it is left out.
+MODEL_TERMS_DIR := build/bench/model_terms
+MODEL_TERMS_STATES ?= 16384
+MODEL_TERMS_ROUNDS ?= 41
+SYMFORCE_PY ?=
+.PHONY: bench-model-terms
+bench-model-terms: benchmarks/codegen/bench_model_terms.c generated/c/arm3.c generated/c/arm3.h
+	@set -e; d=$(MODEL_TERMS_DIR); mkdir -p $$d; sf=""; \
+	if [ -n "$(SYMFORCE_PY)" ]; then sf=-DBENCH_SYMFORCE; \
+	  $(SYMFORCE_PY) benchmarks/codegen/symforce_model_terms.py generated/api/arm3.json $$d/sf_params; \
+	  $(SYMFORCE_PY) benchmarks/codegen/symforce_model_terms.py generated/api/arm3.json $$d/sf_folded --fold; fi; \
+	for opt in "-O2" "-O3 -march=native"; do for build in params folded; do \
+	  fold=""; [ $$build = folded ] && fold=-DARM3_FOLD_PARAMS; tag=$$(echo "$$opt" | tr -d ' =-')_$$build; \
+	  $(CODEGEN_CC) -std=c99 $$opt $$fold -Igenerated/c -c generated/c/arm3.c -o $$d/arm3_$$tag.o; \
+	  $(CODEGEN_CC) -std=c99 $$opt $$fold $$sf -Igenerated/c -c $< -o $$d/bench_$$tag.o; \
+	  objs="$$d/bench_$$tag.o $$d/arm3_$$tag.o"; \
+	  if [ -n "$$sf" ]; then $(CXX) -std=c++17 $$opt -DNDEBUG -I/usr/include/eigen3 -Igenerated/c -I$$d/sf_$$build \
+	    -c $$d/sf_$$build/symforce_model_terms.cc -o $$d/sf_$$tag.o; objs="$$objs $$d/sf_$$tag.o"; fi; \
+	  $(CXX) $$objs -lm -o $$d/bench_$$tag; \
+	  $$d/bench_$$tag $(MODEL_TERMS_STATES) $(MODEL_TERMS_ROUNDS) "gcc $$opt, $$build"; \
+	done; done
 
 ALL_TARGETS += generate bindings
 TEST_PREREQS += check-generated bindings

@@ -11,7 +11,6 @@ import re
 from pathlib import Path
 
 import numpy as np
-import pytest
 import scipy.linalg
 import sympy as sp
 import yaml
@@ -421,17 +420,14 @@ def test_erratum_11_effective_torque_needs_the_acceleration_not_the_velocity():
     assert misses > N_STATES * 0.9, f"the printed form missed at only {misses} of {N_STATES} states"
 
 
-REPORT_TEXT = ROOT.parent / "shared" / "seed" / "report.md"  # the report, where the workspace holds it
+REPORT_TEXT = ROOT / "docs" / "report" / "report.md"  # a copy of the report (docs/report/README.md)
 
 
 def test_erratum_11_the_conversion_mangles_q_dot_elsewhere_in_the_report():
     """The report's text shows the conversion that may have turned q'' into q' in 2.4.2: Task 11's noise
     sentence writes q' as 'q_d ot', Problem 2.2.1's law writes \\boldsymbol{\\tau} as 'oldsymbol{ au}',
     and 2.4.2's formulas print \\dot{\\mathbf{q}}_n after M(q_n) (no \\ddot). Fails if the report text no
-    longer shows these (then erratum 11's remark on its origin is to be dropped); skipped where the
-    workspace does not hold the report."""
-    if not REPORT_TEXT.is_file():
-        pytest.skip(f"the report's text is not at {REPORT_TEXT}")
+    longer shows these (then erratum 11's remark on its origin is to be dropped)."""
     text = REPORT_TEXT.read_text(encoding="utf-8")
     assert "for $q_d ot \\ 1 \\times 10^{-7}$" in text
     assert "$$oldsymbol{ au} = -\\mathbf{K}_p" in text and "\\boldsymbol{\\tau}" in text

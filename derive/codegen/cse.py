@@ -173,7 +173,8 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False, trig: str | 
     """Fold the robot's values in (if asked), apply the output's chain rewrite,
     guard NaN through Piecewise defaults, then one joint CSE; with trig None,
     both trig forms are lowered and the one of lower weighted cost is kept
-    (ties: direct)."""
+    (ties: direct). A function whose spec names its trig form gets that one."""
+    trig = trig or fn.trig
     values_of = module.param_values
     params = set(values_of)
     fold_cache: dict = {}  # shared across entries: they share subtrees

@@ -42,6 +42,7 @@ MODEL_TERMS = (
     "gravity_torque",
     "mass_coriolis_gravity",
     "momentum",
+    "model_terms",
 )
 SUFFIX = "_sc"
 TRIG_FORM = "inputs"  # Lowered.trig of a variant: sin/cos of the joints come from the arguments

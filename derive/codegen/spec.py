@@ -70,6 +70,8 @@ class FunctionSpec:
     # Controllers with a task part: (function, inputs zeroed) whose torque is the
     # law without its nullspace terms (the simulator's tau_task column).
     task: tuple[str, tuple[str, ...]] | None = None
+    # The trig form the lowering must use ("direct", "joint"); None: the cheaper one (cse.lower).
+    trig: str | None = None
 
     def input(self, name: str) -> Arg:
         return next(a for a in self.inputs if a.name == name)
@@ -229,8 +231,10 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
 
     f = []
 
-    def add(name, doc, inputs, outputs, regs=(), uses_state=False, controller=False, task=None):
-        f.append(FunctionSpec(name, doc, tuple(inputs), tuple(outputs), tuple(regs), uses_state, controller, task))
+    def add(name, doc, inputs, outputs, regs=(), uses_state=False, controller=False, task=None, trig=None):
+        f.append(
+            FunctionSpec(name, doc, tuple(inputs), tuple(outputs), tuple(regs), uses_state, controller, task, trig)
+        )
 
     add(
         "fk", "TCP pose [x, y, phi] of the tip of the last link.", [q], [_vec("pose", "TCP pose", e["fk"], pose_labels)]
@@ -296,6 +300,22 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
             _vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE),
             _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE),
         ],
+    )
+    # Everything a model-based controller reads at one state, for callers that start from q: one sincos
+    # per joint, every angle sum by angle addition (the _sc entries' arithmetic behind n libm calls).
+    add(
+        "model_terms",
+        "TCP pose, pose Jacobian, M(q), C(q, dq) dq and g(q) in one call "
+        "(one joint CSE, one sin/cos per joint; extension).",
+        [q, dq],
+        [
+            _vec("pose", "TCP pose", e["fk"], pose_labels),
+            _mat("J", "pose Jacobian (m/rad; row phi unitless)", e["jacobian"], jac_labels),
+            _mat("M", "inertia matrix (kg m^2)", e["mass_matrix"], structure=INERTIA),
+            _vec("c", "C(q, dq) dq (N m)", c_dq, structure=FORCE),
+            _vec("g", "gravity torque (N m)", e["gravity_torque"], structure=FORCE),
+        ],
+        trig="joint",
     )
     add(
         "momentum",

@@ -198,6 +198,33 @@ void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g
 void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 
 /*
+ * arm3_model_terms: TCP pose, pose Jacobian, M(q), C(q, dq) dq and g(q) in one call (one joint CSE, one sin/cos per joint; extension).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   pose[3]: TCP pose
+ *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
+ * out   J[9]: pose Jacobian (m/rad; row phi unitless), row-major 3 x 3
+ *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
+ *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
+ *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
+ * out   M[9]: inertia matrix (kg m^2), row-major 3 x 3
+ *           [0] M(1,1)  [1] M(1,2)  [2] M(1,3)
+ *           [3] M(2,1)  [4] M(2,2)  [5] M(2,3)
+ *           [6] M(3,1)  [7] M(3,2)  [8] M(3,3)
+ * out   c[3]: C(q, dq) dq (N m)
+ *           [0] c1  [1] c2  [2] c3
+ * out   g[3]: gravity torque (N m)
+ *           [0] g1  [1] g2  [2] g3
+ * ops: 109 with parameters from p, 83 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 109 / 76 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_model_terms(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3]);
+
+/*
  * arm3_momentum: Generalised momentum M(q) dq.
  *
  * in    q[3]: joint angles (rad)
@@ -924,6 +951,37 @@ void arm3_mass_coriolis_gravity_sc(const arm3_real sin_q[3], const arm3_real cos
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
+
+/*
+ * arm3_model_terms_sc: As arm3_model_terms, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   pose[3]: TCP pose
+ *           [0] x (m)  [1] y (m)  [2] phi = q1+...+qn (rad)
+ * out   J[9]: pose Jacobian (m/rad; row phi unitless), row-major 3 x 3
+ *           [0] dx/dq1  [1] dx/dq2  [2] dx/dq3
+ *           [3] dy/dq1  [4] dy/dq2  [5] dy/dq3
+ *           [6] dphi/dq1  [7] dphi/dq2  [8] dphi/dq3
+ * out   M[9]: inertia matrix (kg m^2), row-major 3 x 3
+ *           [0] M(1,1)  [1] M(1,2)  [2] M(1,3)
+ *           [3] M(2,1)  [4] M(2,2)  [5] M(2,3)
+ *           [6] M(3,1)  [7] M(3,2)  [8] M(3,3)
+ * out   c[3]: C(q, dq) dq (N m)
+ *           [0] c1  [1] c2  [2] c3
+ * out   g[3]: gravity torque (N m)
+ *           [0] g1  [1] g2  [2] g3
+ * ops: 103 with parameters from p, 77 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 103 / 70 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_model_terms_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 
 /*
  * arm3_gravity_compensation_sc: As arm3_gravity_compensation, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.

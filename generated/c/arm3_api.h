@@ -27,6 +27,7 @@
     X(coriolis_torque) \
     X(gravity_torque) \
     X(mass_coriolis_gravity) \
+    X(model_terms) \
     X(momentum) \
     X(forward_dynamics) \
     X(manipulability) \
@@ -62,6 +63,7 @@
     X(coriolis_torque_sc) \
     X(gravity_torque_sc) \
     X(mass_coriolis_gravity_sc) \
+    X(model_terms_sc) \
     X(momentum_sc) \
     X(forward_dynamics_sc) \
     X(gravity_compensation_sc) \

@@ -552,6 +552,108 @@ void arm3_mass_coriolis_gravity_batch(size_t count, const arm3_real *q, const ar
 #endif
 }
 
+void arm3_model_terms_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *pose, arm3_real *J, arm3_real *M, arm3_real *c, arm3_real *g)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real pose_chunk[3][ARM3_BATCH_CHUNK];
+    arm3_real J_chunk[9][ARM3_BATCH_CHUNK];
+    arm3_real M_chunk[9][ARM3_BATCH_CHUNK];
+    arm3_real c_chunk[3][ARM3_BATCH_CHUNK];
+    arm3_real g_chunk[3][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real pose_k[3];
+            arm3_real J_k[9];
+            arm3_real M_k[9];
+            arm3_real c_k[3];
+            arm3_real g_k[3];
+            arm3_model_terms(q_k, dq_k, p, pose_k, J_k, M_k, c_k, g_k);
+            pose_chunk[0][k] = pose_k[0];
+            pose_chunk[1][k] = pose_k[1];
+            pose_chunk[2][k] = pose_k[2];
+            J_chunk[0][k] = J_k[0];
+            J_chunk[1][k] = J_k[1];
+            J_chunk[2][k] = J_k[2];
+            J_chunk[3][k] = J_k[3];
+            J_chunk[4][k] = J_k[4];
+            J_chunk[5][k] = J_k[5];
+            J_chunk[6][k] = J_k[6];
+            J_chunk[7][k] = J_k[7];
+            J_chunk[8][k] = J_k[8];
+            M_chunk[0][k] = M_k[0];
+            M_chunk[1][k] = M_k[1];
+            M_chunk[2][k] = M_k[2];
+            M_chunk[3][k] = M_k[3];
+            M_chunk[4][k] = M_k[4];
+            M_chunk[5][k] = M_k[5];
+            M_chunk[6][k] = M_k[6];
+            M_chunk[7][k] = M_k[7];
+            M_chunk[8][k] = M_k[8];
+            c_chunk[0][k] = c_k[0];
+            c_chunk[1][k] = c_k[1];
+            c_chunk[2][k] = c_k[2];
+            g_chunk[0][k] = g_k[0];
+            g_chunk[1][k] = g_k[1];
+            g_chunk[2][k] = g_k[2];
+        }
+        for (k = 0; k < n; ++k) {
+            pose[3 * (start + k) + 0] = pose_chunk[0][k];
+            pose[3 * (start + k) + 1] = pose_chunk[1][k];
+            pose[3 * (start + k) + 2] = pose_chunk[2][k];
+            J[9 * (start + k) + 0] = J_chunk[0][k];
+            J[9 * (start + k) + 1] = J_chunk[1][k];
+            J[9 * (start + k) + 2] = J_chunk[2][k];
+            J[9 * (start + k) + 3] = J_chunk[3][k];
+            J[9 * (start + k) + 4] = J_chunk[4][k];
+            J[9 * (start + k) + 5] = J_chunk[5][k];
+            J[9 * (start + k) + 6] = J_chunk[6][k];
+            J[9 * (start + k) + 7] = J_chunk[7][k];
+            J[9 * (start + k) + 8] = J_chunk[8][k];
+            M[9 * (start + k) + 0] = M_chunk[0][k];
+            M[9 * (start + k) + 1] = M_chunk[1][k];
+            M[9 * (start + k) + 2] = M_chunk[2][k];
+            M[9 * (start + k) + 3] = M_chunk[3][k];
+            M[9 * (start + k) + 4] = M_chunk[4][k];
+            M[9 * (start + k) + 5] = M_chunk[5][k];
+            M[9 * (start + k) + 6] = M_chunk[6][k];
+            M[9 * (start + k) + 7] = M_chunk[7][k];
+            M[9 * (start + k) + 8] = M_chunk[8][k];
+            c[3 * (start + k) + 0] = c_chunk[0][k];
+            c[3 * (start + k) + 1] = c_chunk[1][k];
+            c[3 * (start + k) + 2] = c_chunk[2][k];
+            g[3 * (start + k) + 0] = g_chunk[0][k];
+            g[3 * (start + k) + 1] = g_chunk[1][k];
+            g[3 * (start + k) + 2] = g_chunk[2][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_model_terms(q + 3 * i, dq + 3 * i, p, pose + 3 * i, J + 9 * i, M + 9 * i, c + 3 * i, g + 3 * i);
+    }
+#endif
+}
+
 void arm3_momentum_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *momentum)
 {
 #ifdef ARM3_BATCH_SIMD

@@ -23,6 +23,7 @@ void arm3_coriolis_matrix_batch(size_t count, const arm3_real *q, const arm3_rea
 void arm3_coriolis_torque_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *c);
 void arm3_gravity_torque_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *g);
 void arm3_mass_coriolis_gravity_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *M, arm3_real *c, arm3_real *g);
+void arm3_model_terms_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *pose, arm3_real *J, arm3_real *M, arm3_real *c, arm3_real *g);
 void arm3_momentum_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *momentum);
 void arm3_forward_dynamics_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_params *p, arm3_real *ddq);
 void arm3_manipulability_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *m);

@@ -323,6 +323,37 @@ int main(int argc, char **argv)
         {
             arm3_real q[3];
             arm3_real dq[3];
+            arm3_real pose[3];
+            arm3_real J[9];
+            arm3_real M[9];
+            arm3_real c[3];
+            arm3_real g[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            arm3_model_terms(q, dq, pp, pose, J, M, c, g);
+            bad += check_finite(pose, 3);
+            bad += check_finite(J, 9);
+            bad += check_finite(M, 9);
+            bad += check_finite(c, 3);
+            bad += check_finite(g, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_model_terms: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
             arm3_real momentum[3];
             int nonfinite = 0, bad = 0;
             rng.mode = (int)(next_u64(&rng) % 4);
@@ -1266,6 +1297,42 @@ int main(int argc, char **argv)
                 if (bad) {
                     if (failures < MAX_REPORTS)
                         printf("FAIL arm3_momentum_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real pose[3];
+            arm3_real J[9];
+            arm3_real M[9];
+            arm3_real c[3];
+            arm3_real g[3];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_model_terms_sc(sin_q, cos_q, q, dq, pp, pose, J, M, c, g);
+            bad += check_finite(pose, 3);
+            bad += check_finite(J, 9);
+            bad += check_finite(M, 9);
+            bad += check_finite(c, 3);
+            bad += check_finite(g, 3);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_model_terms_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
                     ++failures;
                 }
             }

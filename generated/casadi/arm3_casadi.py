@@ -489,6 +489,110 @@ def mass_coriolis_gravity():
     return casadi.Function("mass_coriolis_gravity", [q, dq, params], [M_out, c_out, g_out], ["q", "dq", "params"], ["M", "c", "g"], {"cse": True})
 
 
+def model_terms():
+    """TCP pose, pose Jacobian, M(q), C(q, dq) dq and g(q) in one call (one joint CSE, one sin/cos per joint; extension)."""
+    q = casadi.SX.sym("q", 3)
+    dq = casadi.SX.sym("dq", 3)
+    params = casadi.SX.sym("params", 13)
+    l1 = params[0]
+    l2 = params[1]
+    l3 = params[2]
+    m1 = params[3]
+    m2 = params[4]
+    m3 = params[5]
+    r1 = params[6]
+    r2 = params[7]
+    r3 = params[8]
+    I1 = params[9]
+    I2 = params[10]
+    I3 = params[11]
+    g0 = params[12]
+    q1 = q[0]
+    q2 = q[1]
+    q3 = q[2]
+    dq1 = dq[0]
+    dq2 = dq[1]
+    dq3 = dq[2]
+    _tmp0 = casadi.cos(q2)
+    _tmp1 = casadi.sin(q3)
+    _tmp2 = casadi.cos(q3)
+    _tmp3 = casadi.sin(q2)
+    _tmp4 = casadi.sin(q1)
+    _tmp5 = casadi.cos(q1)
+    _tmp6 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp7 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp8 = -_tmp4*_tmp6 + _tmp5*_tmp7
+    _tmp9 = _tmp8*l3
+    _tmp10 = _tmp0*_tmp5 - _tmp3*_tmp4
+    _tmp11 = _tmp10*l2 + _tmp9
+    _tmp12 = _tmp11 + _tmp5*l1
+    _tmp13 = _tmp4*_tmp7 + _tmp5*_tmp6
+    _tmp14 = _tmp13*l3
+    _tmp15 = _tmp0*_tmp4 + _tmp3*_tmp5
+    _tmp16 = _tmp14 + _tmp15*l2
+    _tmp17 = _tmp16 + _tmp4*l1
+    _tmp18 = l1**2
+    _tmp19 = l2*m3
+    _tmp20 = _tmp19 + m2*r2
+    _tmp21 = _tmp20*l1
+    _tmp22 = _tmp0*_tmp21
+    _tmp23 = l1*m3
+    _tmp24 = _tmp23*r3
+    _tmp25 = _tmp24*_tmp7
+    _tmp26 = _tmp19*r3
+    _tmp27 = _tmp2*_tmp26
+    _tmp28 = I3 + m3*r3**2
+    _tmp29 = I2 + 2.0*_tmp27 + _tmp28 + l2**2*m3 + m2*r2**2
+    _tmp30 = _tmp22 + _tmp25 + _tmp29
+    _tmp31 = _tmp27 + _tmp28
+    _tmp32 = _tmp25 + _tmp31
+    _tmp33 = dq1 + dq2
+    _tmp34 = _tmp33**2
+    _tmp35 = _tmp21*_tmp3
+    _tmp36 = (_tmp33 + dq3)**2
+    _tmp37 = _tmp24*_tmp6
+    _tmp38 = dq1**2
+    _tmp39 = _tmp1*_tmp26
+    _tmp40 = _tmp34*_tmp39 + _tmp37*_tmp38
+    _tmp41 = _tmp35*_tmp38 - _tmp36*_tmp39 + _tmp40
+    _tmp42 = _tmp8*g0*m3*r3
+    _tmp43 = _tmp10*_tmp20*g0 + _tmp42
+    _tmp44 = _tmp22 + _tmp25
+    pose_out = casadi.SX(3, 1)
+    pose_out[0] = _tmp12
+    pose_out[1] = _tmp17
+    pose_out[2] = q1 + q2 + q3
+    J_out = casadi.SX(3, 3)
+    J_out[0, 0] = -_tmp17
+    J_out[0, 1] = -_tmp16
+    J_out[0, 2] = -_tmp14
+    J_out[1, 0] = _tmp12
+    J_out[1, 1] = _tmp11
+    J_out[1, 2] = _tmp9
+    J_out[2, 0] = 1.0
+    J_out[2, 1] = 1.0
+    J_out[2, 2] = 1.0
+    M_out = casadi.SX(3, 3)
+    M_out[0, 0] = I1 + _tmp18*m2 + _tmp18*m3 + _tmp29 + 2.0*_tmp44 + m1*r1**2
+    M_out[0, 1] = _tmp30
+    M_out[0, 2] = _tmp32
+    M_out[1, 0] = _tmp30
+    M_out[1, 1] = _tmp29
+    M_out[1, 2] = _tmp31
+    M_out[2, 0] = _tmp32
+    M_out[2, 1] = _tmp31
+    M_out[2, 2] = _tmp28
+    c_out = casadi.SX(3, 1)
+    c_out[0] = -_tmp34*_tmp35 - _tmp36*_tmp37 + _tmp41
+    c_out[1] = _tmp41
+    c_out[2] = _tmp40
+    g_out = casadi.SX(3, 1)
+    g_out[0] = _tmp43 + _tmp5*g0*(_tmp23 + l1*m2 + m1*r1)
+    g_out[1] = _tmp43
+    g_out[2] = _tmp42
+    return casadi.Function("model_terms", [q, dq, params], [pose_out, J_out, M_out, c_out, g_out], ["q", "dq", "params"], ["pose", "J", "M", "c", "g"], {"cse": True})
+
+
 def momentum():
     """Generalised momentum M(q) dq."""
     q = casadi.SX.sym("q", 3)
@@ -2584,6 +2688,7 @@ BUILDERS = {
     "coriolis_torque": coriolis_torque,
     "gravity_torque": gravity_torque,
     "mass_coriolis_gravity": mass_coriolis_gravity,
+    "model_terms": model_terms,
     "momentum": momentum,
     "forward_dynamics": forward_dynamics,
     "manipulability": manipulability,

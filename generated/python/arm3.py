@@ -593,6 +593,123 @@ def mass_coriolis_gravity(q, dq, *, params=None):
     return M, c, g
 
 
+def model_terms(q, dq, *, params=None):
+    """TCP pose, pose Jacobian, M(q), C(q, dq) dq and g(q) in one call (one joint CSE, one sin/cos per joint; extension).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns a tuple:
+        pose (..., 3): TCP pose
+        J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
+        M (..., 3, 3): inertia matrix (kg m^2)
+        c (..., 3): C(q, dq) dq (N m)
+        g (..., 3): gravity torque (N m)
+    """
+    q = _as_input(q, (3,), 'model_terms', 'q')
+    dq = _as_input(dq, (3,), 'model_terms', 'dq')
+    params = _as_params(params, 'model_terms')
+    batch = _batch_shape('model_terms', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    l3 = params.length[..., 2]
+    m1 = params.mass[..., 0]
+    m2 = params.mass[..., 1]
+    m3 = params.mass[..., 2]
+    r1 = params.com[..., 0]
+    r2 = params.com[..., 1]
+    r3 = params.com[..., 2]
+    I1 = params.inertia[..., 0]
+    I2 = params.inertia[..., 1]
+    I3 = params.inertia[..., 2]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    _tmp0 = numpy.cos(q2)
+    _tmp1 = numpy.sin(q3)
+    _tmp2 = numpy.cos(q3)
+    _tmp3 = numpy.sin(q2)
+    _tmp4 = numpy.sin(q1)
+    _tmp5 = numpy.cos(q1)
+    _tmp6 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp7 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp8 = -_tmp4*_tmp6 + _tmp5*_tmp7
+    _tmp9 = _tmp8*l3
+    _tmp10 = _tmp0*_tmp5 - _tmp3*_tmp4
+    _tmp11 = _tmp10*l2 + _tmp9
+    _tmp12 = _tmp11 + _tmp5*l1
+    _tmp13 = _tmp4*_tmp7 + _tmp5*_tmp6
+    _tmp14 = _tmp13*l3
+    _tmp15 = _tmp0*_tmp4 + _tmp3*_tmp5
+    _tmp16 = _tmp14 + _tmp15*l2
+    _tmp17 = _tmp16 + _tmp4*l1
+    _tmp18 = l1**2
+    _tmp19 = l2*m3
+    _tmp20 = _tmp19 + m2*r2
+    _tmp21 = _tmp20*l1
+    _tmp22 = _tmp0*_tmp21
+    _tmp23 = l1*m3
+    _tmp24 = _tmp23*r3
+    _tmp25 = _tmp24*_tmp7
+    _tmp26 = _tmp19*r3
+    _tmp27 = _tmp2*_tmp26
+    _tmp28 = I3 + m3*r3**2
+    _tmp29 = I2 + 2.0*_tmp27 + _tmp28 + l2**2*m3 + m2*r2**2
+    _tmp30 = _tmp22 + _tmp25 + _tmp29
+    _tmp31 = _tmp27 + _tmp28
+    _tmp32 = _tmp25 + _tmp31
+    _tmp33 = dq1 + dq2
+    _tmp34 = _tmp33**2
+    _tmp35 = _tmp21*_tmp3
+    _tmp36 = (_tmp33 + dq3)**2
+    _tmp37 = _tmp24*_tmp6
+    _tmp38 = dq1**2
+    _tmp39 = _tmp1*_tmp26
+    _tmp40 = _tmp34*_tmp39 + _tmp37*_tmp38
+    _tmp41 = _tmp35*_tmp38 - _tmp36*_tmp39 + _tmp40
+    _tmp42 = _tmp8*g0*m3*r3
+    _tmp43 = _tmp10*_tmp20*g0 + _tmp42
+    _tmp44 = _tmp22 + _tmp25
+    pose = numpy.empty(batch + (3,))
+    pose[..., 0] = _tmp12
+    pose[..., 1] = _tmp17
+    pose[..., 2] = q1 + q2 + q3
+    J = numpy.empty(batch + (3, 3))
+    J[..., 0, 0] = -_tmp17
+    J[..., 0, 1] = -_tmp16
+    J[..., 0, 2] = -_tmp14
+    J[..., 1, 0] = _tmp12
+    J[..., 1, 1] = _tmp11
+    J[..., 1, 2] = _tmp9
+    J[..., 2, 0] = 1.0
+    J[..., 2, 1] = 1.0
+    J[..., 2, 2] = 1.0
+    M = numpy.empty(batch + (3, 3))
+    M[..., 0, 0] = I1 + _tmp18*m2 + _tmp18*m3 + _tmp29 + 2.0*_tmp44 + m1*r1**2
+    M[..., 0, 1] = _tmp30
+    M[..., 0, 2] = _tmp32
+    M[..., 1, 0] = _tmp30
+    M[..., 1, 1] = _tmp29
+    M[..., 1, 2] = _tmp31
+    M[..., 2, 0] = _tmp32
+    M[..., 2, 1] = _tmp31
+    M[..., 2, 2] = _tmp28
+    c = numpy.empty(batch + (3,))
+    c[..., 0] = -_tmp34*_tmp35 - _tmp36*_tmp37 + _tmp41
+    c[..., 1] = _tmp41
+    c[..., 2] = _tmp40
+    g = numpy.empty(batch + (3,))
+    g[..., 0] = _tmp43 + _tmp5*g0*(_tmp23 + l1*m2 + m1*r1)
+    g[..., 1] = _tmp43
+    g[..., 2] = _tmp42
+    return pose, J, M, c, g
+
+
 def momentum(q, dq, *, params=None):
     """Generalised momentum M(q) dq.
 

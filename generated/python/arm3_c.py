@@ -140,6 +140,7 @@ void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm
 void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3]);
 void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g[3]);
 void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
+void arm3_model_terms(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
 void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3]);
 void arm3_manipulability(const arm3_real q[3], const arm3_params *p, arm3_real m[1]);
@@ -174,6 +175,7 @@ void arm3_coriolis_matrix_batch(size_t count, const arm3_real *q, const arm3_rea
 void arm3_coriolis_torque_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *c);
 void arm3_gravity_torque_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *g);
 void arm3_mass_coriolis_gravity_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *M, arm3_real *c, arm3_real *g);
+void arm3_model_terms_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *pose, arm3_real *J, arm3_real *M, arm3_real *c, arm3_real *g);
 void arm3_momentum_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *momentum);
 void arm3_forward_dynamics_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_params *p, arm3_real *ddq);
 void arm3_manipulability_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *m);
@@ -208,6 +210,7 @@ void arm3_coriolis_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3],
 void arm3_gravity_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real g[3]);
 void arm3_mass_coriolis_gravity_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
+void arm3_model_terms_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
 void arm3_joint_pd_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
 void arm3_joint_pd_uncompensated_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
@@ -390,6 +393,22 @@ class Library:
         g = numpy.empty(batch + (3,), dtype=self.dtype)
         self._call(self.lib.arm3_mass_coriolis_gravity_batch, batch, (q, dq), params, (M, c, g), False)
         return M, c, g
+
+    def model_terms(self, q, dq, *, params=None):
+        """TCP pose, pose Jacobian, M(q), C(q, dq) dq and g(q) in one call (one joint CSE, one sin/cos per joint; extension). One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'model_terms', 'q')
+        dq = _as_input(dq, (3,), 'model_terms', 'dq')
+        params = _as_params(params, 'model_terms')
+        batch = _batch_shape('model_terms', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        pose = numpy.empty(batch + (3,), dtype=self.dtype)
+        J = numpy.empty(batch + (3, 3), dtype=self.dtype)
+        M = numpy.empty(batch + (3, 3), dtype=self.dtype)
+        c = numpy.empty(batch + (3,), dtype=self.dtype)
+        g = numpy.empty(batch + (3,), dtype=self.dtype)
+        self._call(self.lib.arm3_model_terms_batch, batch, (q, dq), params, (pose, J, M, c, g), False)
+        return pose, J, M, c, g
 
     def momentum(self, q, dq, *, params=None):
         """Generalised momentum M(q) dq. One C call per batch (per state with batched params); see arm3.py."""
@@ -960,6 +979,23 @@ def mass_coriolis_gravity(q, dq, *, params=None):
         g (..., 3): gravity torque (N m)
     """
     return _default().mass_coriolis_gravity(q, dq, params=params)
+
+
+def model_terms(q, dq, *, params=None):
+    """TCP pose, pose Jacobian, M(q), C(q, dq) dq and g(q) in one call (one joint CSE, one sin/cos per joint; extension).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns a tuple:
+        pose (..., 3): TCP pose
+        J (..., 3, 3): pose Jacobian (m/rad; row phi unitless)
+        M (..., 3, 3): inertia matrix (kg m^2)
+        c (..., 3): C(q, dq) dq (N m)
+        g (..., 3): gravity torque (N m)
+    """
+    return _default().model_terms(q, dq, params=params)
 
 
 def momentum(q, dq, *, params=None):
