@@ -26,6 +26,49 @@
 #define ARM3_POW pow
 #endif
 
+#ifdef ARM3_VECTOR_TRIG
+/* Host builds only (docs/c_api.md): -DARM3_VECTOR_TRIG=sleef makes every plain entry point that has
+ * an _sc twin compute all its joints' sin/cos in one SLEEF call per 4 joints (8 in float),
+ * Sleef_sincosd4_u10avx2 / Sleef_sincosf8_u10avx2, SLEEF's documented bound 1.0 ulp for |q| <= 1e299
+ * (1e28 in float), NaN -> NaN; then it runs the _sc body. Link with -lsleef. Without the macro none of
+ * this is compiled: the default build is the portable C99 one. */
+#define ARM3_VECTOR_TRIG_IS_sleef 1
+#define ARM3_VECTOR_REAL_IS_double 1
+#if !ARM3_PASTE(ARM3_VECTOR_TRIG_IS_, ARM3_VECTOR_TRIG)
+#error "ARM3_VECTOR_TRIG: unknown vector trig library (the one there is: -DARM3_VECTOR_TRIG=sleef)"
+#elif !defined(__AVX2__) || !defined(__FMA__)
+#error "ARM3_VECTOR_TRIG=sleef needs AVX2 and FMA: compile with -mavx2 -mfma, or -march=native on a CPU that has them"
+#elif !ARM3_PASTE(ARM3_REAL_IS_, ARM3_REAL) && !ARM3_PASTE(ARM3_VECTOR_REAL_IS_, ARM3_REAL)
+#error "ARM3_VECTOR_TRIG=sleef needs ARM3_REAL double or float"
+#else
+/* Set only here: after an #error above the entry points keep their scalar bodies (one message). */
+#define ARM3_VECTOR_TRIG_ON 1
+#include <immintrin.h>
+#include <sleef.h>
+
+/* sin_q[i], cos_q[i] of every joint, written as whole vectors: both arrays hold ARM3_VECTOR_LANES
+ * entries (the joints, then lanes of sin 0, cos 1 that nobody reads). Whole-vector stores, read back as
+ * scalars, forward; a masked store or a vector load of scalar stores would stall. */
+#if ARM3_PASTE(ARM3_REAL_IS_, ARM3_REAL)
+#define ARM3_VECTOR_LANES 8
+static void arm3_joint_sincos(const arm3_real q[3], arm3_real sin_q[ARM3_VECTOR_LANES], arm3_real cos_q[ARM3_VECTOR_LANES])
+{
+    const Sleef___m256_2 r0 = Sleef_sincosf8_u10avx2(_mm256_setr_ps(q[0], q[1], q[2], 0.0f, 0.0f, 0.0f, 0.0f, 0.0f));
+    _mm256_storeu_ps(sin_q + 0, r0.x);
+    _mm256_storeu_ps(cos_q + 0, r0.y);
+}
+#else
+#define ARM3_VECTOR_LANES 4
+static void arm3_joint_sincos(const arm3_real q[3], arm3_real sin_q[ARM3_VECTOR_LANES], arm3_real cos_q[ARM3_VECTOR_LANES])
+{
+    const Sleef___m256d_2 r0 = Sleef_sincosd4_u10avx2(_mm256_setr_pd(q[0], q[1], q[2], 0.0));
+    _mm256_storeu_pd(sin_q + 0, r0.x);
+    _mm256_storeu_pd(cos_q + 0, r0.y);
+}
+#endif
+#endif
+#endif
+
 void arm3_params_default(arm3_params *p)
 {
     p->length[0] = ARM3_LIT(0.3333333333333333);
@@ -45,7 +88,11 @@ void arm3_params_default(arm3_params *p)
 
 void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_fk_sc(sin_q, cos_q, q, p, pose);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -74,7 +121,11 @@ void arm3_fk(const arm3_real q[3], const arm3_params *p, arm3_real pose[3])
 
 void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_jacobian_sc(sin_q, cos_q, q, p, J);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -121,7 +172,11 @@ void arm3_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real J[9])
 
 void arm3_fk_jacobian(const arm3_real q[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_fk_jacobian_sc(sin_q, cos_q, q, p, pose, J);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -284,7 +339,11 @@ void arm3_tcp_velocity(const arm3_real q[3], const arm3_real dq[3], const arm3_p
 
 void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_mass_matrix_sc(sin_q, cos_q, q, p, M);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
     (void)p;
@@ -352,7 +411,11 @@ void arm3_mass_matrix(const arm3_real q[3], const arm3_params *p, arm3_real M[9]
 
 void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real C[9])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_coriolis_matrix_sc(sin_q, cos_q, q, dq, p, C);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
     const arm3_real dq1 = dq[0];
@@ -432,7 +495,11 @@ void arm3_coriolis_matrix(const arm3_real q[3], const arm3_real dq[3], const arm
 
 void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real c[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_coriolis_torque_sc(sin_q, cos_q, q, dq, p, c);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
     const arm3_real dq1 = dq[0];
@@ -490,7 +557,11 @@ void arm3_coriolis_torque(const arm3_real q[3], const arm3_real dq[3], const arm
 
 void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_gravity_torque_sc(sin_q, cos_q, q, p, g);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -525,7 +596,11 @@ void arm3_gravity_torque(const arm3_real q[3], const arm3_params *p, arm3_real g
 
 void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_mass_coriolis_gravity_sc(sin_q, cos_q, q, dq, p, M, c, g);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -650,7 +725,11 @@ void arm3_mass_coriolis_gravity(const arm3_real q[3], const arm3_real dq[3], con
 
 void arm3_model_terms(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_model_terms_sc(sin_q, cos_q, q, dq, p, pose, J, M, c, g);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -816,7 +895,11 @@ void arm3_model_terms(const arm3_real q[3], const arm3_real dq[3], const arm3_pa
 
 void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_momentum_sc(sin_q, cos_q, q, dq, p, momentum);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
     const arm3_real dq1 = dq[0];
@@ -879,7 +962,11 @@ void arm3_momentum(const arm3_real q[3], const arm3_real dq[3], const arm3_param
 
 void arm3_forward_dynamics(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_params *p, arm3_real ddq[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_forward_dynamics_sc(sin_q, cos_q, q, dq, tau, p, ddq);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -1497,7 +1584,11 @@ void arm3_nullspace_projector_static(const arm3_real q[3], arm3_real lam, const 
 
 void arm3_gravity_compensation(const arm3_real q[3], const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_gravity_compensation_sc(sin_q, cos_q, q, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -1532,7 +1623,11 @@ void arm3_gravity_compensation(const arm3_real q[3], const arm3_params *p, arm3_
 
 void arm3_joint_pd(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_joint_pd_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -1623,7 +1718,11 @@ void arm3_joint_pd(const arm3_real q[3], const arm3_real dq[3], const arm3_real 
 
 void arm3_joint_pd_uncompensated(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_joint_pd_uncompensated_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -1698,7 +1797,11 @@ void arm3_joint_pd_uncompensated(const arm3_real q[3], const arm3_real dq[3], co
 
 void arm3_cartesian_impedance(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_cartesian_impedance_sc(sin_q, cos_q, q, dq, x_d, K, D, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -2246,7 +2349,11 @@ void arm3_singularity_avoidance_report(const arm3_real q[3], arm3_real k_s, arm3
 
 void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_complete_control_sc(sin_q, cos_q, q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -2524,7 +2631,11 @@ void arm3_complete_control(const arm3_real q[3], const arm3_real dq[3], const ar
 
 void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_complete_control_static_sc(sin_q, cos_q, q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -2756,7 +2867,11 @@ void arm3_complete_control_static(const arm3_real q[3], const arm3_real dq[3], c
 
 void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real D_null[9], arm3_real k_s, arm3_real m_threshold, arm3_real eps, arm3_real lam, const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_complete_control_report_sc(sin_q, cos_q, q, dq, x_d, K, D, D_null, k_s, m_threshold, eps, lam, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -2968,7 +3083,11 @@ void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], c
 
 void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_operational_space_control_sc(sin_q, cos_q, q, dq, x_d, K, D, b, D_null, lam, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -3283,7 +3402,11 @@ void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3],
 
 void arm3_joint_pd_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_joint_pd_nullspace_damping_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, D_null, lam, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -3545,7 +3668,11 @@ void arm3_joint_pd_nullspace_damping(const arm3_real q[3], const arm3_real dq[3]
 
 void arm3_joint_pd_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3])
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_joint_pd_nullspace_damping_static_sc(sin_q, cos_q, q, dq, q_d, K_p, K_d, D_null, lam, p, tau);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
@@ -3762,7 +3889,11 @@ void arm3_joint_pd_nullspace_damping_static(const arm3_real q[3], const arm3_rea
 
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s)
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_observer_init_sc(sin_q, cos_q, q, dq, p, s);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];
     const arm3_real dq1 = dq[0];
@@ -3831,7 +3962,11 @@ void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_
 
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s)
 {
-#ifdef ARM3_FOLD_PARAMS
+#if defined(ARM3_VECTOR_TRIG_ON)
+    arm3_real sin_q[ARM3_VECTOR_LANES], cos_q[ARM3_VECTOR_LANES];
+    arm3_joint_sincos(q, sin_q, cos_q);
+    arm3_observer_step_sc(sin_q, cos_q, q, dq, tau, K_I, dt, p, s);
+#elif defined(ARM3_FOLD_PARAMS)
     const arm3_real q1 = q[0];
     const arm3_real q2 = q[1];
     const arm3_real q3 = q[2];

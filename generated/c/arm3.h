@@ -7,6 +7,9 @@
  * Scalar type: ARM3_REAL (double; -DARM3_REAL=float for single precision).
  * -DARM3_FOLD_PARAMS compiles the robot file's parameters in as constants;
  * the parameter pointer is then ignored and may be NULL.
+ * -DARM3_VECTOR_TRIG=sleef (host builds with AVX2 and FMA, link -lsleef): the plain entry
+ * points that have an _sc twin take all joints' sin/cos from one SLEEF vector call (1.0 ulp);
+ * see docs/c_api.md. The default build is portable C99 and needs no SLEEF.
  */
 #ifndef ARM3_H
 #define ARM3_H

@@ -220,6 +220,12 @@ def chunked_batch(cp: CFunctionPrinter, fn: FunctionSpec) -> dict:
     return {"chunk_decls": decls, "chunk_load": load, "chunk_state": state, "chunk_copy": copy}
 
 
+def _argument_names(fn: FunctionSpec) -> list[str]:
+    """The names CFunctionPrinter.parameters declares, in order (to forward a call)."""
+    names = [arg.name for arg in fn.inputs if not arg.in_state] + ["p"]
+    return names + ([STATE_ARG] if fn.uses_state else [arg.name for arg in fn.outputs])
+
+
 def _function_entry(cp: CFunctionPrinter, fn: FunctionSpec, with_params: Lowered, folded: Lowered) -> dict:
     """Name, header comment, prototype and both bodies of one emitted function."""
     return {
@@ -228,6 +234,7 @@ def _function_entry(cp: CFunctionPrinter, fn: FunctionSpec, with_params: Lowered
         "prototype": cp.prototype(fn),
         "body_params": cp.body(fn, with_params, folded=False),
         "body_folded": cp.body(fn, folded, folded=True),
+        "vector_trig_call": None,  # set by context() for a plain entry with an _sc twin
     }
 
 
@@ -262,7 +269,12 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
             }
         )
     sincos = []
+    by_name = {f["name"]: f for f in functions}
     for fn, variant in sincos_functions(module):
+        # -D<R>_VECTOR_TRIG: the plain entry takes its joints' sin/cos from one vector call, then runs this body.
+        by_name[f"{cp.prefix}_{fn.name}"]["vector_trig_call"] = (
+            f"{cp.prefix}_{variant.name}({', '.join(['sin_q', 'cos_q'] + _argument_names(fn))});"
+        )
         with_params, folded = lowered[fn.name]
         with_params = lower_sincos(module, fn, variant, False, with_params)
         folded = lower_sincos(module, fn, variant, True, folded)
