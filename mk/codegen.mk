@@ -134,7 +134,7 @@ MODEL_TERMS_STATES ?= 16384
 MODEL_TERMS_ROUNDS ?= 41
 SYMFORCE_PY ?=
 .PHONY: bench-model-terms
-bench-model-terms: benchmarks/codegen/bench_model_terms.c generated/c/arm3.c generated/c/arm3.h
+bench-model-terms: benchmarks/codegen/bench_model_terms.c benchmarks/codegen/bench_harness.h generated/c/arm3.c generated/c/arm3.h
 	@set -e; d=$(MODEL_TERMS_DIR); mkdir -p $$d; sf=""; \
 	if [ -n "$(SYMFORCE_PY)" ]; then sf=-DBENCH_SYMFORCE; \
 	  $(SYMFORCE_PY) benchmarks/codegen/symforce_model_terms.py generated/api/arm3.json $$d/sf_params; \
@@ -161,7 +161,7 @@ TEST_PREREQS += check-generated bindings
 VECTOR_TRIG ?= sleef
 VECTOR_TRIG_DIR := build/bench/vector_trig
 .PHONY: bench-vector-trig
-bench-vector-trig: benchmarks/codegen/bench_vector_trig.c generated/c/arm3.c generated/c/arm3.h
+bench-vector-trig: benchmarks/codegen/bench_vector_trig.c benchmarks/codegen/bench_harness.h generated/c/arm3.c generated/c/arm3.h
 	@set -e; d=$(VECTOR_TRIG_DIR); opt="-O3 -march=native"; \
 	[ "$(VECTOR_TRIG)" = sleef ] || { echo "bench-vector-trig: VECTOR_TRIG=$(VECTOR_TRIG): unknown (the one there is: sleef)"; exit 2; }; \
 	for f in avx2 fma; do grep -qw $$f /proc/cpuinfo 2>/dev/null || { echo "bench-vector-trig: VECTOR_TRIG=sleef: this CPU has no $$f (/proc/cpuinfo flags)"; exit 2; }; done; \
