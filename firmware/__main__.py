@@ -18,20 +18,38 @@ import sys
 from pathlib import Path
 
 from armgen.cli import SCHEMA_HINT
+from armgen.output import OutputError, OutputFolder
 from armgen.paths import CHECKOUT, build_root, resource
 
 FIRMWARE_SOURCES = Path(__file__).resolve().parent
 DEFAULT_SCENARIO = "firmware/scenarios/task10_wall_complete_control.yaml"
+BUILD_OWNER = "firmware-build"  # the manifest that marks a build folder as this command's
 
 
-def make_command(args) -> list[str]:
-    """The make invocation for these options (raises ValueError with one line on a bad robot file)."""
+def build_folder_problem(build: Path) -> str | None:
+    """Why build may not hold the firmware's build products (None: it may): absent, empty, inside armgen's
+    build folder, or an earlier firmware build (its manifest .armgen/firmware-build.json, written before make runs)."""
+    if not build.exists():
+        return None
+    if not build.is_dir():
+        return "is not a folder"
+    inside = [build_root()] + ([CHECKOUT / "build"] if CHECKOUT is not None else [])
+    if any(build.resolve().is_relative_to(root.resolve()) for root in inside):
+        return None
+    if not any(build.iterdir()) or (build / ".armgen" / f"{BUILD_OWNER}.json").is_file():
+        return None
+    return "holds files that are not a firmware build of armgen's (give an empty or new folder)"
+
+
+def make_command(args) -> tuple[list[str], Path | None]:
+    """The make invocation for these options and the build folder it writes (None: the checkout's
+    `make firmware`, into build/firmware); raises ValueError with one line on bad input."""
     from derive.robot import RobotFileError, load_robot
     from sim.api import GeneratedCodeError, generated_folder
 
     if CHECKOUT is not None and not (args.robot or args.generated or args.scenario or args.build):
         cmd = ["make", "-C", str(CHECKOUT), "--no-print-directory", "firmware"]
-        return cmd + ([f"FW_MAX_STEPS={args.max_steps}"] if args.max_steps is not None else [])
+        return cmd + ([f"FW_MAX_STEPS={args.max_steps}"] if args.max_steps is not None else []), None
     robot_file = Path(args.robot) if args.robot else resource("robots/planar3.yaml")
     try:
         robot = load_robot(robot_file)
@@ -40,6 +58,8 @@ def make_command(args) -> list[str]:
         raise ValueError(str(exc)) from None
     scenario = Path(args.scenario) if args.scenario else resource(DEFAULT_SCENARIO)
     build = Path(args.build) if args.build else build_root() / "firmware" / robot.name
+    if problem := build_folder_problem(build):  # the make rules write fixed names into it: refuse before any work
+        raise ValueError(f"{build}: --build: {problem}")
     cmd = [
         "make",
         "-f",
@@ -54,7 +74,7 @@ def make_command(args) -> list[str]:
         f"FW_BUILD={build.resolve()}",
         f"FW_SCENARIO={scenario.resolve()}",
     ]
-    return cmd + ([f"FW_MAX_STEPS={args.max_steps}"] if args.max_steps is not None else [])
+    return cmd + ([f"FW_MAX_STEPS={args.max_steps}"] if args.max_steps is not None else []), build
 
 
 def main(argv=None, prog: str = "python -m firmware") -> int:
@@ -74,8 +94,12 @@ def main(argv=None, prog: str = "python -m firmware") -> int:
     ap.add_argument("--print", action="store_true", help="print the make command, run nothing")
     args = ap.parse_args(argv)
     try:
-        cmd = make_command(args)
-    except ValueError as exc:
+        cmd, build = make_command(args)
+        if build is not None and not args.print:  # mark the folder as this command's before make writes into it
+            folder = OutputFolder(build, BUILD_OWNER, tool="python -m firmware", shared=True, option="--build")
+            with folder.transaction() as tx:
+                tx.write_text("make-command.txt", " ".join(cmd) + "\n")
+    except (ValueError, OutputError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.print:

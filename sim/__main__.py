@@ -68,6 +68,8 @@ def _build(args) -> int:
 
     from . import api, build
 
+    if args.copy_to and (problem := build.copy_target_problem(Path(args.copy_to))):  # before any work
+        raise GeneratedCodeError(f"{args.copy_to}: --copy-to: {problem}")
     if args.robot_file:
         robot = load_robot(args.robot_file)
         folder = api.generated_folder(robot, args.generated)

@@ -33,12 +33,13 @@ from pathlib import Path
 
 import numpy as np
 
-from armgen.paths import CHECKOUT, PACKAGE, build_root, source_root
+from armgen.paths import PACKAGE, build_root, source_root
 from armgen.templates import TEMPLATE_ROOT
 
 ROOT = source_root()  # the repository, or the installed package's data (armgen/paths.py)
-# The checked-in generated code (a checkout only; installed, every robot is generated into the cache).
-GENERATED = (CHECKOUT / "generated") if CHECKOUT is not None else build_root() / "sim" / "no-generated"
+# The checked-in generated code (a checkout; installed armgen ships none there, so every robot is generated
+# into the cache).
+GENERATED = ROOT / "generated"
 # Built libraries and generated robots; ARMGEN_SIM_CACHE moves it (default: armgen's build root).
 CACHE_DIR = Path(os.environ.get("ARMGEN_SIM_CACHE", build_root() / "sim"))
 # What a derivation's output depends on besides the robot file (mk/codegen.mk's CODEGEN_SOURCES):

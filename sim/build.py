@@ -39,6 +39,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from armgen.paths import CHECKOUT, build_root
+
 from .api import CACHE_DIR, Api, GeneratedCodeError
 
 CSRC = Path(__file__).resolve().parent / "csrc"
@@ -237,10 +239,28 @@ def build_record(lib: Path) -> dict:
     return json.loads((Path(lib).parent / "build.json").read_text(encoding="utf-8"))
 
 
+def copy_target_problem(target: Path) -> str | None:
+    """Why target may not receive a copy (None: it may): only a file inside armgen's own build folders
+    (armgen/paths.build_root(), the checkout's build/) is the tool's to replace."""
+    real = Path(target).resolve()
+    roots = list(dict.fromkeys([build_root().resolve()] + ([(CHECKOUT / "build").resolve()] if CHECKOUT else [])))
+    if not any(real.is_relative_to(root) for root in roots):
+        return (
+            f"must lie inside armgen's build folder ({' or '.join(str(r) for r in roots)}): it replaces the file there"
+        )
+    if real.is_dir():
+        return "is a folder"
+    return None
+
+
 def copy_if_changed(lib: Path, target: Path) -> bool:
-    """Copy lib to target (for make's prerequisites) unless it holds the same bytes already,
-    so its mtime changes only with the library; via a temporary name and a rename."""
+    """Copy lib to target (for make's prerequisites, inside armgen's build folder: copy_target_problem)
+    unless it holds the same bytes already, so its mtime changes only with the library; via a temporary
+    name and a rename."""
     target = Path(target)
+    problem = copy_target_problem(target)
+    if problem:
+        raise GeneratedCodeError(f"{target}: --copy-to: {problem}")
     if target.exists() and target.read_bytes() == Path(lib).read_bytes():
         return False
     target.parent.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,6 @@ import numpy as np
 from . import api as manifest
 from . import build
 
-ROOT = Path(__file__).resolve().parent.parent
 HEADER = Path(__file__).resolve().parent / "csrc" / "sim_loop.h"
 BUILD_DIR = manifest.CACHE_DIR
 

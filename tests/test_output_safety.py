@@ -695,3 +695,42 @@ def test_the_other_writers_refuse_a_bad_folder_before_any_work(tmp_path, monkeyp
             err = capsys.readouterr().err
             assert err.startswith(f"error: {bad}: {option}: ") and err.count("\n") == 1, err
     assert (tmp_path / "f").read_text() == "user\n"
+
+
+def test_sim_build_copies_only_into_its_own_build_folder(tmp_path, capsys):
+    """`python -m sim build --copy-to PATH` replaces the file at PATH: outside armgen's build folder it is
+    refused in one line before any build, and a user's file there keeps its bytes; inside it, it copies."""
+    import sim.__main__
+
+    user = tmp_path / "mine.so"
+    user.write_bytes(b"user's library\n")
+    assert sim.__main__.main(["build", "--generated", str(ROOT / "generated"), "--copy-to", str(user)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {user}: --copy-to: must lie inside armgen's build folder") and err.count("\n") == 1
+    assert user.read_bytes() == b"user's library\n"
+    target = ROOT / "build" / "sim" / "test-copy" / "libsim_arm3.so"
+    try:
+        assert sim.__main__.main(["build", "--generated", str(ROOT / "generated"), "--copy-to", str(target)]) == 0
+        assert target.read_bytes()[:4] == b"\x7fELF"
+    finally:
+        shutil.rmtree(target.parent, ignore_errors=True)
+
+
+def test_firmware_command_builds_only_into_an_empty_or_its_own_folder(tmp_path, capsys):
+    """`python -m firmware --build B` lets make write fixed names into B: a folder holding a user's files is
+    refused in one line before any work (the file keeps its bytes); an empty one, or one this command
+    marked as its own (.armgen/firmware-build.json), is taken."""
+    import firmware.__main__ as fw
+
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "notes.txt").write_text("user\n")
+    args = ["--robot", str(ROOT / "robots" / "planar3.yaml"), "--generated", str(ROOT / "generated")]
+    assert fw.main([*args, "--build", str(user), "--print"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {user}: --build: holds files") and err.count("\n") == 1
+    assert sorted(p.name for p in user.iterdir()) == ["notes.txt"]
+    assert fw.main([*args, "--build", str(tmp_path / "new"), "--print"]) == 0
+    assert not (tmp_path / "new").exists()  # --print writes nothing
+    write(user, fw.BUILD_OWNER, {"make-command.txt": "make ...\n"}, force=True)
+    assert fw.build_folder_problem(user) is None

@@ -49,17 +49,18 @@ def generate(robot: Robot, out: Path | OutputFolder, log=None, force: bool = Fal
     env = render.environment()
     # The bindings declare the C target's structs and prototypes: its context, computed once, feeds both.
     c_context = c_target.context(module, lowered)
+    api = api_target.manifest(module, c_context)  # the JSON and the X-macro header print the same tables
     contexts = (
         (c_target, c_context),
         (python_target, python_target.context(module, lowered, c_context)),
         (casadi_target, casadi_target.context(module, lowered)),
-        (api_target, api_target.context(module, c_context)),
+        (api_target, api_target.context(module, api)),
     )
     with folder.transaction() as staged:
         for target, ctx in contexts:
             for template, name in target.TEMPLATES:
                 staged.write_text(name.format(robot=module.robot), render.render(env, template, ctx))
-        staged.write_text(api_target.MANIFEST.format(robot=module.robot), api_target.manifest_text(module, c_context))
+        staged.write_text(api_target.MANIFEST.format(robot=module.robot), api_target.manifest_text(api))
         stage("render", t0)
         t0 = time.perf_counter()
         # One folder per robot: function names repeat across robots sharing an output folder.

@@ -48,9 +48,7 @@ def _arg(arg: Arg) -> dict:
     }
 
 
-def _function(module: ModuleSpec, fn: FunctionSpec, sincos: set[str], c_context: dict) -> dict:
-    prototypes = {f["name"]: f for f in c_context["functions"]}
-    entry = prototypes[f"{module.robot}_{fn.name}"]
+def _function(module: ModuleSpec, fn: FunctionSpec, sincos: set[str], prototypes: dict[str, str]) -> dict:
     return {
         "name": fn.name,
         "c_name": f"{module.robot}_{fn.name}",
@@ -60,7 +58,7 @@ def _function(module: ModuleSpec, fn: FunctionSpec, sincos: set[str], c_context:
         "regularisers": [{"arg": r.arg, "default": r.default, "how": r.how} for r in fn.regularisers],
         "uses_state": fn.uses_state,
         "controller": fn.controller,
-        "c_prototype": entry["prototype"],
+        "c_prototype": prototypes[f"{module.robot}_{fn.name}"],
         "batch": f"{module.robot}_{fn.name}_batch",
         "sincos": f"{module.robot}_{fn.name}{SUFFIX}" if fn.name in sincos else None,
     }
@@ -137,6 +135,7 @@ def cdef(module: ModuleSpec, c_context: dict) -> str:
 
 def manifest(module: ModuleSpec, c_context: dict) -> dict:
     sincos = {fn.name for fn, _ in sincos_functions(module)}
+    prototypes = {f["name"]: f["prototype"] for f in c_context["functions"]}
     r = module.robot
     return {
         "format": FORMAT,
@@ -168,20 +167,20 @@ def manifest(module: ModuleSpec, c_context: dict) -> dict:
         "param_count": len(module.params),
         "observer_state": observer_state(module),
         "controllers": controllers(module),
-        "functions": [_function(module, fn, sincos, c_context) for fn in module.functions],
+        "functions": [_function(module, fn, sincos, prototypes) for fn in module.functions],
         "cdef": cdef(module, c_context),
     }
 
 
-def manifest_text(module: ModuleSpec, c_context: dict) -> str:
-    """Sorted nowhere, ordered as the spec: byte-identical on every regeneration."""
-    return json.dumps(manifest(module, c_context), indent=1, ensure_ascii=False) + "\n"
+def manifest_text(data: dict) -> str:
+    """The manifest (from manifest()) as written: sorted nowhere, ordered as the spec, so byte-identical on
+    every regeneration."""
+    return json.dumps(data, indent=1, ensure_ascii=False) + "\n"
 
 
-def context(module: ModuleSpec, c_context: dict) -> dict:
-    """The X-macro header's printed lines."""
+def context(module: ModuleSpec, data: dict) -> dict:
+    """The X-macro header's printed lines, from the manifest (manifest()) of module."""
     macro = module.robot.upper()
-    data = manifest(module, c_context)
     arrays = [f"X({g['name']}, {g['count']}, {g['offset']})" for g in data["params"] if not g["scalar"]]
     scalars = [f"X({g['name']}, {g['offset']})" for g in data["params"] if g["scalar"]]
     functions = [f"X({f['name']})" for f in data["functions"]]
