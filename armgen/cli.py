@@ -5,6 +5,7 @@
   armgen sim run SCENARIO --out DIR            simulate one scenario
   armgen sim report --out DIR                  every scenario of the report
   armgen firmware [...]                        the generated controller on an emulated Cortex-M4F
+  armgen ident fit|excite|simulate [...]       identification from logs (python -m ident)
   armgen schema robot|scenario                 the robot or scenario file format
 
 Each subcommand is the module of the same job (python -m derive, python -m
@@ -28,6 +29,10 @@ COMMANDS: dict[str, tuple[str | None, str]] = {
     "bindings": ("derive.bindings", "build the C library of generated Python bindings (python -m derive.bindings)"),
     "sim": ("sim.__main__", "simulate: `sim run SCENARIO --out DIR`, `sim report --out DIR` (python -m sim)"),
     "firmware": ("firmware.__main__", "build and check the generated controller on an emulated Cortex-M4F"),
+    "ident": (
+        "ident.cli",
+        "identification: `ident fit --robot R --log CSV --out DIR`, `ident excite`, `ident simulate`",
+    ),
     "schema": (None, "print the robot or scenario file format"),
 }
 SCHEMA_DOC = "docs/file_formats.md"

@@ -30,6 +30,7 @@ import math
 import os
 import re
 import stat
+import sys
 from pathlib import Path
 
 import yaml
@@ -157,6 +158,38 @@ def kind(value) -> str:
         return "a number"
     names: dict[type, str] = {str: "text", list: "a list", dict: "a mapping"}
     return names.get(type(value), type(value).__name__)
+
+
+class FieldReader:
+    """Typed access to one parsed YAML document's fields; every refusal is one line FILE: FIELD: PROBLEM
+    through `error` (the file kind's InputFileError subclass). The checks every file kind shares live
+    here; a file kind's reader adds its own (mappings, vectors, gains)."""
+
+    error: type[InputFileError] = InputFileError
+
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, where: str, problem: str):
+        raise self.error(self.path, where, problem)
+
+    def number(self, where: str, value, *, minimum=None, positive=False, maximum=None, why="") -> float:
+        """A finite double; `why` explains the bounds in the message."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(where, f"expected a number, got {kind(value)} {short_repr(value)}")
+        # An int beyond the double range (10**400) would raise OverflowError in float().
+        if isinstance(value, int) and abs(value) > sys.float_info.max:
+            self.fail(where, f"must be finite in double, got {short_repr(value)}")
+        x = float(value)
+        if not math.isfinite(x):
+            self.fail(where, f"must be finite, got {short_repr(value)}")
+        if positive and x <= 0:
+            self.fail(where, f"must be > 0, got {short_repr(value)}")
+        if minimum is not None and x < minimum:
+            self.fail(where, f"must be >= {minimum:g}{why}, got {short_repr(value)}")
+        if maximum is not None and x > maximum:
+            self.fail(where, f"must be <= {maximum:g}{why}, got {short_repr(value)}")
+        return x
 
 
 def real_value(text: str) -> float:

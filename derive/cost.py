@@ -2,18 +2,18 @@
 
 The time of `python -m derive` grows faster than exponentially with the link
 count: each added link multiplies it by a factor that itself grows (derivation
-only, 4 -> 5 links: x2.2, 6 -> 7: x3.1; with generation, dominated by CSE,
-5 -> 6: x4.3). The model is log t = a n^2 + b n + c, least squares over one
-run each of the planar 2..6-link robots of docs/derivation_cost.md, measured
-with
+only, 4 -> 5 links: x2.3, 5 -> 6: x2.5; with generation, dominated by CSE,
+5 -> 6: x4.7). The model is log t = a n^2 + b n + c, fitted (minimax in log t)
+to one run each of the planar 2..6-link robots of docs/derivation_cost.md,
+measured with
 
     PYTHONHASHSEED=0 /usr/bin/time .venv/bin/python -m derive --robot planarN.yaml [--out DIR]
 
-on a shared 2-core Intel Xeon (load average 0.4-1.2): the whole command,
-interpreter start included. It fits the measurements within 3 % (derivation)
-and 15 % (with generation) and predicted the unmeasured 7-link derivation as
-32 s (measured afterwards: 31.8 s); beyond that it is an extrapolation, good
-for the order of magnitude that the policy needs.
+on a shared 2-core Intel Xeon: the whole command, interpreter start included.
+It fits the measurements within 1.5 % (derivation) and 13 % (with generation);
+beyond 6 links it is an extrapolation, good for the order of magnitude that
+the policy needs (the first table, before the regressors joined the model,
+predicted a 7-link derivation as 32 s and measured 31.8 s).
 
 Policy: over WARN_SECONDS one warning line, then the run; over REFUSE_SECONDS
 one error line and exit status 2 before any work, unless --allow-slow.
@@ -28,8 +28,8 @@ WARN_SECONDS = 60.0
 REFUSE_SECONDS = 600.0
 
 # (a, b, c) of log(seconds) = a n^2 + b n + c, from the table in docs/derivation_cost.md.
-DERIVE_ONLY = (0.08820, -0.006440, -0.8097)  # python -m derive --robot FILE
-DERIVE_AND_GENERATE = (0.1166, -0.02265, 0.8545)  # python -m derive --robot FILE --out DIR
+DERIVE_ONLY = (0.04990, 0.3803, -1.376)  # python -m derive --robot FILE
+DERIVE_AND_GENERATE = (0.1199, -0.003430, 0.9249)  # python -m derive --robot FILE --out DIR
 
 
 def estimate_seconds(links: int, generate: bool = True) -> float:

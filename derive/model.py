@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from . import control, dynamics, kinematics, manipulability, nullspace, observer
+from . import control, dynamics, kinematics, manipulability, nullspace, observer, regressor
 from .symbols import RobotSymbols, State, matrix, vector
 
 
@@ -65,6 +65,7 @@ class Model:
     tau_hat: sp.Matrix  # observer state: external torque estimate
     tau_ext: sp.Matrix  # true external torque (for the observer proofs)
     expr: dict[str, sp.Basic] = field(default_factory=dict)
+    regressors: regressor.Regressors | None = None  # theta, ddq and Y, Yp, Yh (derive/regressor.py)
     timings: list[tuple[str, float]] = field(default_factory=list)
 
     @property
@@ -187,6 +188,13 @@ def derive_model(n: int, log=None) -> Model:
             k.lam,
             e["nullspace_damping"],
         )
+
+    with stage("regressor"):
+        reg = regressor.derive_regressors(m_, c_, g_, q, dq, s.ddq, p)
+        model.regressors = reg
+        e["torque_regressor"] = reg.torque
+        e["momentum_regressor"] = reg.momentum
+        e["momentum_rate_regressor"] = reg.momentum_rate
 
     with stage("observer"):
         e["momentum_rate"] = observer.momentum_rate(c_, g_, dq, tau, model.tau_ext)

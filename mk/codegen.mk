@@ -7,7 +7,9 @@
 #   make bindings-flags    print the compiler command of make bindings (derive/bindings.py's recipe)
 #   make check-generated   regenerate under three PYTHONHASHSEEDs and diff with generated/
 #   make codegen-bench     op counts, C vs Pinocchio timings, batched Python throughput
-#   make bench-model-terms arm3_model_terms vs the separate and _sc calls (and SymForce, SYMFORCE_PY=python)
+#   make bench-model-terms arm3_model_terms vs the separate and _sc calls (and SymForce, SYMFORCE_PY=python;
+#                          default build/bench/venv's, mk/bench.mk)
+#   (make bench, mk/bench.mk: every contender of these rules and the peers in one table, bench/results.json)
 #   make bench-vector-trig the -DARM3_VECTOR_TRIG=sleef build vs the scalar one (VECTOR_TRIG=sleef, the only value)
 
 # The robot's C name, read from a robot file's top-level "name:" key (quotes stripped): the one parse of it

@@ -24,14 +24,13 @@ resolved by ``sim.gains``.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from armgen.yaml_input import InputFileError, field_name, kind, load_yaml, short_repr
+from armgen.yaml_input import FieldReader, InputFileError, field_name, kind, load_yaml, short_repr
 from derive.codegen.spec import EPS_AVOIDANCE_DEFAULT, LAM_DEFAULT
 from derive.robot import Robot, RobotFileError, load_robot
 
@@ -226,14 +225,10 @@ class Scenario:
         return self.robot.dof
 
 
-class _Reader:
+class _Reader(FieldReader):
     """Typed field access that raises ScenarioError naming the field."""
 
-    def __init__(self, path):
-        self.path = path
-
-    def fail(self, where: str, problem: str):
-        raise ScenarioError(self.path, where, problem)
+    error = ScenarioError
 
     def mapping(self, where: str, value, keys: tuple[str, ...]) -> dict:
         if not isinstance(value, dict):
@@ -243,24 +238,6 @@ class _Reader:
             if key not in keys:
                 self.fail(f"{prefix}{field_name(key)}", f"unknown key (expected one of {', '.join(keys)})")
         return value
-
-    def number(self, where: str, value, *, minimum=None, positive=False, maximum=None, why="") -> float:
-        """A finite double; `why` explains the bounds in the message."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(where, f"expected a number, got {_kind(value)} {short_repr(value)}")
-        # An int beyond the double range (10**400) would raise OverflowError in float().
-        if isinstance(value, int) and abs(value) > sys.float_info.max:
-            self.fail(where, f"must be finite in double, got {short_repr(value)}")
-        x = float(value)
-        if not math.isfinite(x):
-            self.fail(where, f"must be finite, got {short_repr(value)}")
-        if positive and x <= 0:
-            self.fail(where, f"must be > 0, got {short_repr(value)}")
-        if minimum is not None and x < minimum:
-            self.fail(where, f"must be >= {minimum:g}{why}, got {short_repr(value)}")
-        if maximum is not None and x > maximum:
-            self.fail(where, f"must be <= {maximum:g}{why}, got {short_repr(value)}")
-        return x
 
     def vector(self, where: str, value, n: int, *, minimum=None, bound=None, why="") -> np.ndarray:
         """n finite numbers; with `bound`, each of magnitude <= bound."""

@@ -179,6 +179,8 @@ RANGES = {
     "dt": (1e-4, 1e-2),
     "sigma": (-5.0, 5.0),
     "tau_hat": (-5.0, 5.0),
+    "ddq": (-10.0, 10.0),
+    "theta": (-5.0, 5.0),
 }
 SINGULAR_FRACTION = 0.1  # states with q2 and/or q3 at 0 or pi: stretched, folded
 

@@ -133,13 +133,16 @@ def configurations(fn) -> list[tuple[str, dict]]:
     branches = list(THRESHOLD) if any(a.name == "m_threshold" for a in fn.inputs) else ["-"]
     out = []
     for branch in branches:
-        for _ in range(CONFIGS_PER_BRANCH):
+        for index in range(CONFIGS_PER_BRANCH):
             values = {}
             for arg in fn.inputs:
                 lo, hi = h.RANGES[arg.name]
                 values[arg.name] = rng.uniform(lo, hi, arg.shape)
-            q = values["q"]
-            q[1:] = rng.choice([-1.0, 1.0], MODULE.n - 1) * rng.uniform(*JOINT_RANGE, MODULE.n - 1)
+            if "q" in values:
+                q = values["q"]
+                q[1:] = rng.choice([-1.0, 1.0], MODULE.n - 1) * rng.uniform(*JOINT_RANGE, MODULE.n - 1)
+            if "dq" in values:  # every joint rate positive in one configuration, negative in the next (sign(dq))
+                values["dq"] = np.abs(values["dq"]) * np.where((np.arange(MODULE.n) + index) % 2 == 0, 1.0, -1.0)
             if "k_s" in values:
                 values["k_s"] = np.array(rng.uniform(0.5, 2.0))
             if branch in THRESHOLD:
@@ -351,6 +354,9 @@ def test_expected_pattern_reads_every_argument_but_the_invariant_angles():
         reads = set().union(*(r for out in expected_reads(fn) for r in out))
         unread = {label for label, what in entries(fn, with_params=False) if what not in reads}
         allowed = {"q[0]", "q[2]"} if fn.name.endswith("_report") else {"q[0]"}
+        if fn.name == "base_parameters":  # the parameters no base parameter contains (m1: never identifiable)
+            k = MODULE.identification.base.k
+            allowed = {f"theta[{j}]" for j in range(k.cols) if all(k[b, j] == 0 for b in range(k.rows))}
         assert unread <= allowed, f"{fn.name}: {sorted(unread)} read by no output"
     avoid = FUNCTIONS["singularity_avoidance"]
     tau_reads = expected_reads(avoid)[0]

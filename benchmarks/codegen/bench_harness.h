@@ -1,5 +1,5 @@
-/* The timing harness of the codegen benchmarks (bench_model_terms.c, bench_vector_trig.c), for the
- * report's arm.
+/* The timing harness of the codegen benchmarks (bench_model_terms.c, bench_vector_trig.c, and make bench's
+ * benchmarks/suite/suite_main.c), for the report's arm.
  *
  * Method: seeded states (splitmix64; q uniform in [-pi, pi], enough states that the branch predictor
  * cannot learn libm's argument reduction), contenders checked equal block by block (each output block

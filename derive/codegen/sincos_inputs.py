@@ -43,6 +43,11 @@ MODEL_TERMS = (
     "mass_coriolis_gravity",
     "momentum",
     "model_terms",
+    # Identification evaluates these at every sample of a log.
+    "torque_regressor",
+    "momentum_regressor",
+    "base_torque_regressor",
+    "base_momentum_regressor",
 )
 SUFFIX = "_sc"
 TRIG_FORM = "inputs"  # Lowered.trig of a variant: sin/cos of the joints come from the arguments

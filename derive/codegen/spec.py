@@ -14,6 +14,7 @@ import sympy as sp
 
 from armgen.paths import source_relative
 
+from .. import regressor
 from ..model import Model
 from ..robot import Robot
 from .dag import symbols_in
@@ -88,6 +89,17 @@ class ParamField:
 
 
 @dataclass(frozen=True)
+class Identification:
+    """The regressor's parameter vector and this robot's base parameters (derive/regressor.py)."""
+
+    names: tuple[str, ...]  # theta, 6n entries
+    units: tuple[str, ...]
+    meanings: tuple[str, ...]
+    values: tuple[sp.Rational, ...]  # theta of the robot file (fc = fo = 0)
+    base: regressor.BaseParameters
+
+
+@dataclass(frozen=True)
 class ModuleSpec:
     """Everything one robot's generated code contains."""
 
@@ -97,6 +109,7 @@ class ModuleSpec:
     params: tuple[ParamField, ...]
     functions: tuple[FunctionSpec, ...]
     dq: tuple[sp.Symbol, ...]  # joint-rate symbols (for the chain rewrite)
+    identification: Identification | None = None
     param_groups: tuple[tuple[str, str], ...] = field(
         default=(
             ("length", "link lengths l_i (m)"),
@@ -509,6 +522,9 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         task=joint_pd_task,
     )
 
+    ident = _identification(model, robot)
+    _add_regressors(add, model, ident, q, dq)
+
     sigma_out = Arg(
         "sigma", (n,), sigma_in.doc, sigma_in.labels, _flat(e["observer_init_sigma"]), in_state=True, structure=FORCE
     )
@@ -545,10 +561,90 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         params=tuple(fields),
         functions=tuple(f),
         dq=tuple(s.dq),
+        identification=ident,
     )
     _check_inputs_cover_outputs(module)
     _check_controller_tasks(module)
     return module
+
+
+def _identification(model: Model, robot: Robot) -> Identification:
+    reg = model.regressors
+    assert reg is not None
+    names = regressor.parameter_names(model.n)
+    kinds = [regressor.parameter_kind(name) for name in names]
+    base = regressor.base_parameters(reg, model.state.q, model.state.dq, model.params, model.params.values(robot))
+    return Identification(
+        names=names,
+        units=tuple(regressor.UNITS[k] for k, _ in kinds),
+        meanings=tuple(regressor.MEANING[k].format(i=i + 1) for k, i in kinds),
+        values=tuple(sp.Rational(v.numerator, v.denominator) for v in regressor.parameter_vector(robot)),
+        base=base,
+    )
+
+
+def _add_regressors(add, model: Model, ident: Identification, q: Arg, dq: Arg) -> None:
+    """The identification functions: Y, Yp and Yh in full and in the base columns, and theta_b = K theta."""
+    reg = model.regressors
+    assert reg is not None
+    n, names, base = model.n, ident.names, ident.base
+    ddq = _vec("ddq", "joint accelerations (rad/s^2)", reg.ddq)
+    theta = Arg("theta", (6 * n,), "dynamic parameters theta (docs/identification.md)", names, tuple(reg.theta))
+    keep = list(base.pivots)
+
+    def labels(symbol, cols):
+        return tuple(f"d{symbol}{r + 1}/d{c}" for r in range(n) for c in cols)
+
+    def regressor_pair(y_p, y_h, cols, suffix=""):
+        return [
+            _mat(
+                f"Yp{suffix}",
+                "momentum regressor, M dq = Yp theta (units of p per unit of theta)",
+                y_p,
+                labels("p", cols),
+            ),
+            _mat(
+                f"Yh{suffix}",
+                "C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta)",
+                y_h,
+                labels("h", cols),
+            ),
+        ]
+
+    torque_doc = "tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta"
+    add(
+        "torque_regressor",
+        f"Joint-torque regressor: {torque_doc} (theta: docs/identification.md).",
+        [q, dq, ddq],
+        [_mat("Y", "torque regressor (units of tau per unit of theta)", reg.torque, labels("tau", names))],
+    )
+    add(
+        "momentum_regressor",
+        "Momentum regressors (ddq-free): M dq = Yp theta and C^T dq - g - tau_friction = Yh theta, "
+        "so tau = d/dt (Yp theta) - Yh theta (the observer's form).",
+        [q, dq],
+        regressor_pair(reg.momentum, reg.momentum_rate, names),
+    )
+    base_cols = [base.names[b] for b in range(base.count)]
+    add(
+        "base_torque_regressor",
+        f"The base-parameter columns of the torque regressor: Y theta = Yb theta_b ({base.count} base parameters).",
+        [q, dq, ddq],
+        [_mat("Yb", "base torque regressor", reg.torque[:, keep], labels("tau", base_cols))],
+    )
+    add(
+        "base_momentum_regressor",
+        "The base-parameter columns of the momentum regressors: Yp theta = Ypb theta_b, Yh theta = Yhb theta_b.",
+        [q, dq],
+        regressor_pair(reg.momentum[:, keep], reg.momentum_rate[:, keep], base_cols, "b"),
+    )
+    theta_b = base.k * reg.theta
+    add(
+        "base_parameters",
+        "Base parameters theta_b = K theta, the identifiable combinations (K exact in the geometry).",
+        [theta],
+        [_vec("theta_b", "base parameters", theta_b.applyfunc(sp.expand), tuple(base_cols))],
+    )
 
 
 def _check_controller_tasks(module: ModuleSpec) -> None:

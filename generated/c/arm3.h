@@ -706,6 +706,106 @@ void arm3_joint_pd_nullspace_damping(const arm3_real q[3], const arm3_real dq[3]
 void arm3_joint_pd_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 
 /*
+ * arm3_torque_regressor: Joint-torque regressor: tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta (theta: docs/identification.md).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    ddq[3]: joint accelerations (rad/s^2)
+ *           [0] ddq1  [1] ddq2  [2] ddq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Y[54]: torque regressor (units of tau per unit of theta), row-major 3 x 18
+ *           [0] dtau1/dm1  [1] dtau1/dmx1  [2] dtau1/dzz1  [3] dtau1/dm2  [4] dtau1/dmx2  [5] dtau1/dzz2  [6] dtau1/dm3  [7] dtau1/dmx3  [8] dtau1/dzz3  [9] dtau1/dfv1  [10] dtau1/dfc1  [11] dtau1/dfo1  [12] dtau1/dfv2  [13] dtau1/dfc2  [14] dtau1/dfo2  [15] dtau1/dfv3  [16] dtau1/dfc3  [17] dtau1/dfo3
+ *           [18] dtau2/dm1  [19] dtau2/dmx1  [20] dtau2/dzz1  [21] dtau2/dm2  [22] dtau2/dmx2  [23] dtau2/dzz2  [24] dtau2/dm3  [25] dtau2/dmx3  [26] dtau2/dzz3  [27] dtau2/dfv1  [28] dtau2/dfc1  [29] dtau2/dfo1  [30] dtau2/dfv2  [31] dtau2/dfc2  [32] dtau2/dfo2  [33] dtau2/dfv3  [34] dtau2/dfc3  [35] dtau2/dfo3
+ *           [36] dtau3/dm1  [37] dtau3/dmx1  [38] dtau3/dzz1  [39] dtau3/dm2  [40] dtau3/dmx2  [41] dtau3/dzz2  [42] dtau3/dm3  [43] dtau3/dmx3  [44] dtau3/dzz3  [45] dtau3/dfv1  [46] dtau3/dfc1  [47] dtau3/dfo1  [48] dtau3/dfv2  [49] dtau3/dfc2  [50] dtau3/dfo2  [51] dtau3/dfv3  [52] dtau3/dfc3  [53] dtau3/dfo3
+ * ops: 141 with parameters from p, 153 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 141 / 140 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_torque_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Y[54]);
+
+/*
+ * arm3_momentum_regressor: Momentum regressors (ddq-free): M dq = Yp theta and C^T dq - g - tau_friction = Yh theta, so tau = d/dt (Yp theta) - Yh theta (the observer's form).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Yp[54]: momentum regressor, M dq = Yp theta (units of p per unit of theta), row-major 3 x 18
+ *           [0] dp1/dm1  [1] dp1/dmx1  [2] dp1/dzz1  [3] dp1/dm2  [4] dp1/dmx2  [5] dp1/dzz2  [6] dp1/dm3  [7] dp1/dmx3  [8] dp1/dzz3  [9] dp1/dfv1  [10] dp1/dfc1  [11] dp1/dfo1  [12] dp1/dfv2  [13] dp1/dfc2  [14] dp1/dfo2  [15] dp1/dfv3  [16] dp1/dfc3  [17] dp1/dfo3
+ *           [18] dp2/dm1  [19] dp2/dmx1  [20] dp2/dzz1  [21] dp2/dm2  [22] dp2/dmx2  [23] dp2/dzz2  [24] dp2/dm3  [25] dp2/dmx3  [26] dp2/dzz3  [27] dp2/dfv1  [28] dp2/dfc1  [29] dp2/dfo1  [30] dp2/dfv2  [31] dp2/dfc2  [32] dp2/dfo2  [33] dp2/dfv3  [34] dp2/dfc3  [35] dp2/dfo3
+ *           [36] dp3/dm1  [37] dp3/dmx1  [38] dp3/dzz1  [39] dp3/dm2  [40] dp3/dmx2  [41] dp3/dzz2  [42] dp3/dm3  [43] dp3/dmx3  [44] dp3/dzz3  [45] dp3/dfv1  [46] dp3/dfc1  [47] dp3/dfo1  [48] dp3/dfv2  [49] dp3/dfc2  [50] dp3/dfo2  [51] dp3/dfv3  [52] dp3/dfc3  [53] dp3/dfo3
+ * out   Yh[54]: C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta), row-major 3 x 18
+ *           [0] dh1/dm1  [1] dh1/dmx1  [2] dh1/dzz1  [3] dh1/dm2  [4] dh1/dmx2  [5] dh1/dzz2  [6] dh1/dm3  [7] dh1/dmx3  [8] dh1/dzz3  [9] dh1/dfv1  [10] dh1/dfc1  [11] dh1/dfo1  [12] dh1/dfv2  [13] dh1/dfc2  [14] dh1/dfo2  [15] dh1/dfv3  [16] dh1/dfc3  [17] dh1/dfo3
+ *           [18] dh2/dm1  [19] dh2/dmx1  [20] dh2/dzz1  [21] dh2/dm2  [22] dh2/dmx2  [23] dh2/dzz2  [24] dh2/dm3  [25] dh2/dmx3  [26] dh2/dzz3  [27] dh2/dfv1  [28] dh2/dfc1  [29] dh2/dfo1  [30] dh2/dfv2  [31] dh2/dfc2  [32] dh2/dfo2  [33] dh2/dfv3  [34] dh2/dfc3  [35] dh2/dfo3
+ *           [36] dh3/dm1  [37] dh3/dmx1  [38] dh3/dzz1  [39] dh3/dm2  [40] dh3/dmx2  [41] dh3/dzz2  [42] dh3/dm3  [43] dh3/dmx3  [44] dh3/dzz3  [45] dh3/dfv1  [46] dh3/dfc1  [47] dh3/dfo1  [48] dh3/dfv2  [49] dh3/dfc2  [50] dh3/dfo2  [51] dh3/dfv3  [52] dh3/dfc3  [53] dh3/dfo3
+ * ops: 123 with parameters from p, 132 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 123 / 124 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_momentum_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Yp[54], arm3_real Yh[54]);
+
+/*
+ * arm3_base_torque_regressor: The base-parameter columns of the torque regressor: Y theta = Yb theta_b (15 base parameters).
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    ddq[3]: joint accelerations (rad/s^2)
+ *           [0] ddq1  [1] ddq2  [2] ddq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Yb[45]: base torque regressor, row-major 3 x 15
+ *           [0] dtau1/dmx1R  [1] dtau1/dzz1R  [2] dtau1/dmx2R  [3] dtau1/dzz2R  [4] dtau1/dmx3  [5] dtau1/dzz3  [6] dtau1/dfv1  [7] dtau1/dfc1  [8] dtau1/dfo1  [9] dtau1/dfv2  [10] dtau1/dfc2  [11] dtau1/dfo2  [12] dtau1/dfv3  [13] dtau1/dfc3  [14] dtau1/dfo3
+ *           [15] dtau2/dmx1R  [16] dtau2/dzz1R  [17] dtau2/dmx2R  [18] dtau2/dzz2R  [19] dtau2/dmx3  [20] dtau2/dzz3  [21] dtau2/dfv1  [22] dtau2/dfc1  [23] dtau2/dfo1  [24] dtau2/dfv2  [25] dtau2/dfc2  [26] dtau2/dfo2  [27] dtau2/dfv3  [28] dtau2/dfc3  [29] dtau2/dfo3
+ *           [30] dtau3/dmx1R  [31] dtau3/dzz1R  [32] dtau3/dmx2R  [33] dtau3/dzz2R  [34] dtau3/dmx3  [35] dtau3/dzz3  [36] dtau3/dfv1  [37] dtau3/dfc1  [38] dtau3/dfo1  [39] dtau3/dfv2  [40] dtau3/dfc2  [41] dtau3/dfo2  [42] dtau3/dfv3  [43] dtau3/dfc3  [44] dtau3/dfo3
+ * ops: 118 with parameters from p, 123 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 118 / 114 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_base_torque_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Yb[45]);
+
+/*
+ * arm3_base_momentum_regressor: The base-parameter columns of the momentum regressors: Yp theta = Ypb theta_b, Yh theta = Yhb theta_b.
+ *
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Ypb[45]: momentum regressor, M dq = Yp theta (units of p per unit of theta), row-major 3 x 15
+ *           [0] dp1/dmx1R  [1] dp1/dzz1R  [2] dp1/dmx2R  [3] dp1/dzz2R  [4] dp1/dmx3  [5] dp1/dzz3  [6] dp1/dfv1  [7] dp1/dfc1  [8] dp1/dfo1  [9] dp1/dfv2  [10] dp1/dfc2  [11] dp1/dfo2  [12] dp1/dfv3  [13] dp1/dfc3  [14] dp1/dfo3
+ *           [15] dp2/dmx1R  [16] dp2/dzz1R  [17] dp2/dmx2R  [18] dp2/dzz2R  [19] dp2/dmx3  [20] dp2/dzz3  [21] dp2/dfv1  [22] dp2/dfc1  [23] dp2/dfo1  [24] dp2/dfv2  [25] dp2/dfc2  [26] dp2/dfo2  [27] dp2/dfv3  [28] dp2/dfc3  [29] dp2/dfo3
+ *           [30] dp3/dmx1R  [31] dp3/dzz1R  [32] dp3/dmx2R  [33] dp3/dzz2R  [34] dp3/dmx3  [35] dp3/dzz3  [36] dp3/dfv1  [37] dp3/dfc1  [38] dp3/dfo1  [39] dp3/dfv2  [40] dp3/dfc2  [41] dp3/dfo2  [42] dp3/dfv3  [43] dp3/dfc3  [44] dp3/dfo3
+ * out   Yhb[45]: C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta), row-major 3 x 15
+ *           [0] dh1/dmx1R  [1] dh1/dzz1R  [2] dh1/dmx2R  [3] dh1/dzz2R  [4] dh1/dmx3  [5] dh1/dzz3  [6] dh1/dfv1  [7] dh1/dfc1  [8] dh1/dfo1  [9] dh1/dfv2  [10] dh1/dfc2  [11] dh1/dfo2  [12] dh1/dfv3  [13] dh1/dfc3  [14] dh1/dfo3
+ *           [15] dh2/dmx1R  [16] dh2/dzz1R  [17] dh2/dmx2R  [18] dh2/dzz2R  [19] dh2/dmx3  [20] dh2/dzz3  [21] dh2/dfv1  [22] dh2/dfc1  [23] dh2/dfo1  [24] dh2/dfv2  [25] dh2/dfc2  [26] dh2/dfo2  [27] dh2/dfv3  [28] dh2/dfc3  [29] dh2/dfo3
+ *           [30] dh3/dmx1R  [31] dh3/dzz1R  [32] dh3/dmx2R  [33] dh3/dzz2R  [34] dh3/dmx3  [35] dh3/dzz3  [36] dh3/dfv1  [37] dh3/dfc1  [38] dh3/dfo1  [39] dh3/dfv2  [40] dh3/dfc2  [41] dh3/dfo2  [42] dh3/dfv3  [43] dh3/dfc3  [44] dh3/dfo3
+ * ops: 100 with parameters from p, 106 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 100 / 101 counting each literal once, as printed
+ * trig: 3 sin/cos arguments (sin/cos of each joint angle, sums by angle addition)
+ */
+void arm3_base_momentum_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Ypb[45], arm3_real Yhb[45]);
+
+/*
+ * arm3_base_parameters: Base parameters theta_b = K theta, the identifiable combinations (K exact in the geometry).
+ *
+ * in    theta[18]: dynamic parameters theta (docs/identification.md)
+ *           [0] m1  [1] mx1  [2] zz1  [3] m2
+ *           [4] mx2  [5] zz2  [6] m3  [7] mx3
+ *           [8] zz3  [9] fv1  [10] fc1  [11] fo1
+ *           [12] fv2  [13] fc2  [14] fo2  [15] fv3
+ *           [16] fc3  [17] fo3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   theta_b[15]: base parameters
+ *           [0] mx1R  [1] zz1R  [2] mx2R  [3] zz2R
+ *           [4] mx3  [5] zz3  [6] fv1  [7] fc1
+ *           [8] fo1  [9] fv2  [10] fc2  [11] fo2
+ *           [12] fv3  [13] fc3  [14] fo3
+ * ops: 14 with parameters from p, 10 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 14 / 10 counting each literal once, as printed
+ * trig: none
+ */
+void arm3_base_parameters(const arm3_real theta[18], const arm3_params *p, arm3_real theta_b[15]);
+
+/*
  * arm3_observer_init: Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
  *
  * in    q[3]: joint angles (rad)
@@ -985,6 +1085,102 @@ void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const 
  * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
  */
 void arm3_model_terms_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3]);
+
+/*
+ * arm3_torque_regressor_sc: As arm3_torque_regressor, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    ddq[3]: joint accelerations (rad/s^2)
+ *           [0] ddq1  [1] ddq2  [2] ddq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Y[54]: torque regressor (units of tau per unit of theta), row-major 3 x 18
+ *           [0] dtau1/dm1  [1] dtau1/dmx1  [2] dtau1/dzz1  [3] dtau1/dm2  [4] dtau1/dmx2  [5] dtau1/dzz2  [6] dtau1/dm3  [7] dtau1/dmx3  [8] dtau1/dzz3  [9] dtau1/dfv1  [10] dtau1/dfc1  [11] dtau1/dfo1  [12] dtau1/dfv2  [13] dtau1/dfc2  [14] dtau1/dfo2  [15] dtau1/dfv3  [16] dtau1/dfc3  [17] dtau1/dfo3
+ *           [18] dtau2/dm1  [19] dtau2/dmx1  [20] dtau2/dzz1  [21] dtau2/dm2  [22] dtau2/dmx2  [23] dtau2/dzz2  [24] dtau2/dm3  [25] dtau2/dmx3  [26] dtau2/dzz3  [27] dtau2/dfv1  [28] dtau2/dfc1  [29] dtau2/dfo1  [30] dtau2/dfv2  [31] dtau2/dfc2  [32] dtau2/dfo2  [33] dtau2/dfv3  [34] dtau2/dfc3  [35] dtau2/dfo3
+ *           [36] dtau3/dm1  [37] dtau3/dmx1  [38] dtau3/dzz1  [39] dtau3/dm2  [40] dtau3/dmx2  [41] dtau3/dzz2  [42] dtau3/dm3  [43] dtau3/dmx3  [44] dtau3/dzz3  [45] dtau3/dfv1  [46] dtau3/dfc1  [47] dtau3/dfo1  [48] dtau3/dfv2  [49] dtau3/dfc2  [50] dtau3/dfo2  [51] dtau3/dfv3  [52] dtau3/dfc3  [53] dtau3/dfo3
+ * ops: 135 with parameters from p, 147 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 135 / 134 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_torque_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Y[54]);
+
+/*
+ * arm3_momentum_regressor_sc: As arm3_momentum_regressor, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Yp[54]: momentum regressor, M dq = Yp theta (units of p per unit of theta), row-major 3 x 18
+ *           [0] dp1/dm1  [1] dp1/dmx1  [2] dp1/dzz1  [3] dp1/dm2  [4] dp1/dmx2  [5] dp1/dzz2  [6] dp1/dm3  [7] dp1/dmx3  [8] dp1/dzz3  [9] dp1/dfv1  [10] dp1/dfc1  [11] dp1/dfo1  [12] dp1/dfv2  [13] dp1/dfc2  [14] dp1/dfo2  [15] dp1/dfv3  [16] dp1/dfc3  [17] dp1/dfo3
+ *           [18] dp2/dm1  [19] dp2/dmx1  [20] dp2/dzz1  [21] dp2/dm2  [22] dp2/dmx2  [23] dp2/dzz2  [24] dp2/dm3  [25] dp2/dmx3  [26] dp2/dzz3  [27] dp2/dfv1  [28] dp2/dfc1  [29] dp2/dfo1  [30] dp2/dfv2  [31] dp2/dfc2  [32] dp2/dfo2  [33] dp2/dfv3  [34] dp2/dfc3  [35] dp2/dfo3
+ *           [36] dp3/dm1  [37] dp3/dmx1  [38] dp3/dzz1  [39] dp3/dm2  [40] dp3/dmx2  [41] dp3/dzz2  [42] dp3/dm3  [43] dp3/dmx3  [44] dp3/dzz3  [45] dp3/dfv1  [46] dp3/dfc1  [47] dp3/dfo1  [48] dp3/dfv2  [49] dp3/dfc2  [50] dp3/dfo2  [51] dp3/dfv3  [52] dp3/dfc3  [53] dp3/dfo3
+ * out   Yh[54]: C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta), row-major 3 x 18
+ *           [0] dh1/dm1  [1] dh1/dmx1  [2] dh1/dzz1  [3] dh1/dm2  [4] dh1/dmx2  [5] dh1/dzz2  [6] dh1/dm3  [7] dh1/dmx3  [8] dh1/dzz3  [9] dh1/dfv1  [10] dh1/dfc1  [11] dh1/dfo1  [12] dh1/dfv2  [13] dh1/dfc2  [14] dh1/dfo2  [15] dh1/dfv3  [16] dh1/dfc3  [17] dh1/dfo3
+ *           [18] dh2/dm1  [19] dh2/dmx1  [20] dh2/dzz1  [21] dh2/dm2  [22] dh2/dmx2  [23] dh2/dzz2  [24] dh2/dm3  [25] dh2/dmx3  [26] dh2/dzz3  [27] dh2/dfv1  [28] dh2/dfc1  [29] dh2/dfo1  [30] dh2/dfv2  [31] dh2/dfc2  [32] dh2/dfo2  [33] dh2/dfv3  [34] dh2/dfc3  [35] dh2/dfo3
+ *           [36] dh3/dm1  [37] dh3/dmx1  [38] dh3/dzz1  [39] dh3/dm2  [40] dh3/dmx2  [41] dh3/dzz2  [42] dh3/dm3  [43] dh3/dmx3  [44] dh3/dzz3  [45] dh3/dfv1  [46] dh3/dfc1  [47] dh3/dfo1  [48] dh3/dfv2  [49] dh3/dfc2  [50] dh3/dfo2  [51] dh3/dfv3  [52] dh3/dfc3  [53] dh3/dfo3
+ * ops: 117 with parameters from p, 126 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 117 / 118 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_momentum_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Yp[54], arm3_real Yh[54]);
+
+/*
+ * arm3_base_torque_regressor_sc: As arm3_base_torque_regressor, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    ddq[3]: joint accelerations (rad/s^2)
+ *           [0] ddq1  [1] ddq2  [2] ddq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Yb[45]: base torque regressor, row-major 3 x 15
+ *           [0] dtau1/dmx1R  [1] dtau1/dzz1R  [2] dtau1/dmx2R  [3] dtau1/dzz2R  [4] dtau1/dmx3  [5] dtau1/dzz3  [6] dtau1/dfv1  [7] dtau1/dfc1  [8] dtau1/dfo1  [9] dtau1/dfv2  [10] dtau1/dfc2  [11] dtau1/dfo2  [12] dtau1/dfv3  [13] dtau1/dfc3  [14] dtau1/dfo3
+ *           [15] dtau2/dmx1R  [16] dtau2/dzz1R  [17] dtau2/dmx2R  [18] dtau2/dzz2R  [19] dtau2/dmx3  [20] dtau2/dzz3  [21] dtau2/dfv1  [22] dtau2/dfc1  [23] dtau2/dfo1  [24] dtau2/dfv2  [25] dtau2/dfc2  [26] dtau2/dfo2  [27] dtau2/dfv3  [28] dtau2/dfc3  [29] dtau2/dfo3
+ *           [30] dtau3/dmx1R  [31] dtau3/dzz1R  [32] dtau3/dmx2R  [33] dtau3/dzz2R  [34] dtau3/dmx3  [35] dtau3/dzz3  [36] dtau3/dfv1  [37] dtau3/dfc1  [38] dtau3/dfo1  [39] dtau3/dfv2  [40] dtau3/dfc2  [41] dtau3/dfo2  [42] dtau3/dfv3  [43] dtau3/dfc3  [44] dtau3/dfo3
+ * ops: 112 with parameters from p, 117 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 112 / 108 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_base_torque_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Yb[45]);
+
+/*
+ * arm3_base_momentum_regressor_sc: As arm3_base_momentum_regressor, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.
+ *
+ * in    sin_q[3]: sin(q_i), as computed by the caller (must be sin of q to rounding)
+ *           [0] sin q1  [1] sin q2  [2] sin q3
+ * in    cos_q[3]: cos(q_i), as computed by the caller (must be cos of q to rounding)
+ *           [0] cos q1  [1] cos q2  [2] cos q3
+ * in    q[3]: joint angles (rad)
+ *           [0] q1  [1] q2  [2] q3
+ * in    dq[3]: joint velocities (rad/s)
+ *           [0] dq1  [1] dq2  [2] dq3
+ * in    p: robot parameters (ignored with ARM3_FOLD_PARAMS, may then be NULL)
+ * out   Ypb[45]: momentum regressor, M dq = Yp theta (units of p per unit of theta), row-major 3 x 15
+ *           [0] dp1/dmx1R  [1] dp1/dzz1R  [2] dp1/dmx2R  [3] dp1/dzz2R  [4] dp1/dmx3  [5] dp1/dzz3  [6] dp1/dfv1  [7] dp1/dfc1  [8] dp1/dfo1  [9] dp1/dfv2  [10] dp1/dfc2  [11] dp1/dfo2  [12] dp1/dfv3  [13] dp1/dfc3  [14] dp1/dfo3
+ *           [15] dp2/dmx1R  [16] dp2/dzz1R  [17] dp2/dmx2R  [18] dp2/dzz2R  [19] dp2/dmx3  [20] dp2/dzz3  [21] dp2/dfv1  [22] dp2/dfc1  [23] dp2/dfo1  [24] dp2/dfv2  [25] dp2/dfc2  [26] dp2/dfo2  [27] dp2/dfv3  [28] dp2/dfc3  [29] dp2/dfo3
+ *           [30] dp3/dmx1R  [31] dp3/dzz1R  [32] dp3/dmx2R  [33] dp3/dzz2R  [34] dp3/dmx3  [35] dp3/dzz3  [36] dp3/dfv1  [37] dp3/dfc1  [38] dp3/dfo1  [39] dp3/dfv2  [40] dp3/dfc2  [41] dp3/dfo2  [42] dp3/dfv3  [43] dp3/dfc3  [44] dp3/dfo3
+ * out   Yhb[45]: C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta), row-major 3 x 15
+ *           [0] dh1/dmx1R  [1] dh1/dzz1R  [2] dh1/dmx2R  [3] dh1/dzz2R  [4] dh1/dmx3  [5] dh1/dzz3  [6] dh1/dfv1  [7] dh1/dfc1  [8] dh1/dfo1  [9] dh1/dfv2  [10] dh1/dfc2  [11] dh1/dfo2  [12] dh1/dfv3  [13] dh1/dfc3  [14] dh1/dfo3
+ *           [15] dh2/dmx1R  [16] dh2/dzz1R  [17] dh2/dmx2R  [18] dh2/dzz2R  [19] dh2/dmx3  [20] dh2/dzz3  [21] dh2/dfv1  [22] dh2/dfc1  [23] dh2/dfo1  [24] dh2/dfv2  [25] dh2/dfc2  [26] dh2/dfo2  [27] dh2/dfv3  [28] dh2/dfc3  [29] dh2/dfo3
+ *           [30] dh3/dmx1R  [31] dh3/dzz1R  [32] dh3/dmx2R  [33] dh3/dzz2R  [34] dh3/dmx3  [35] dh3/dzz3  [36] dh3/dfv1  [37] dh3/dfc1  [38] dh3/dfo1  [39] dh3/dfv2  [40] dh3/dfc2  [41] dh3/dfo2  [42] dh3/dfv3  [43] dh3/dfc3  [44] dh3/dfo3
+ * ops: 94 with parameters from p, 100 with ARM3_FOLD_PARAMS (SymPy count_ops after CSE); 94 / 95 counting each literal once, as printed
+ * trig: no libm call (sin/cos of each joint from sin_q, cos_q, sums by angle addition)
+ */
+void arm3_base_momentum_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Ypb[45], arm3_real Yhb[45]);
 
 /*
  * arm3_gravity_compensation_sc: As arm3_gravity_compensation, with sin(q_i), cos(q_i) given in sin_q, cos_q instead of computed.

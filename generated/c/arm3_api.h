@@ -50,6 +50,11 @@
     X(operational_space_control) \
     X(joint_pd_nullspace_damping) \
     X(joint_pd_nullspace_damping_static) \
+    X(torque_regressor) \
+    X(momentum_regressor) \
+    X(base_torque_regressor) \
+    X(base_momentum_regressor) \
+    X(base_parameters) \
     X(observer_init) \
     X(observer_step)
 
@@ -76,6 +81,10 @@
     X(operational_space_control_sc) \
     X(joint_pd_nullspace_damping_sc) \
     X(joint_pd_nullspace_damping_static_sc) \
+    X(torque_regressor_sc) \
+    X(momentum_regressor_sc) \
+    X(base_torque_regressor_sc) \
+    X(base_momentum_regressor_sc) \
     X(observer_init_sc) \
     X(observer_step_sc)
 

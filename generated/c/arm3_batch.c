@@ -2114,6 +2114,872 @@ void arm3_joint_pd_nullspace_damping_static_batch(size_t count, const arm3_real 
 #endif
 }
 
+void arm3_torque_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *ddq, const arm3_params *p, arm3_real *Y)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real ddq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real Y_chunk[54][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            ddq_in[0][k] = ddq[3 * (start + k) + 0];
+            ddq_in[1][k] = ddq[3 * (start + k) + 1];
+            ddq_in[2][k] = ddq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real ddq_k[3];
+            ddq_k[0] = ddq_in[0][k];
+            ddq_k[1] = ddq_in[1][k];
+            ddq_k[2] = ddq_in[2][k];
+            arm3_real Y_k[54];
+            arm3_torque_regressor(q_k, dq_k, ddq_k, p, Y_k);
+            Y_chunk[0][k] = Y_k[0];
+            Y_chunk[1][k] = Y_k[1];
+            Y_chunk[2][k] = Y_k[2];
+            Y_chunk[3][k] = Y_k[3];
+            Y_chunk[4][k] = Y_k[4];
+            Y_chunk[5][k] = Y_k[5];
+            Y_chunk[6][k] = Y_k[6];
+            Y_chunk[7][k] = Y_k[7];
+            Y_chunk[8][k] = Y_k[8];
+            Y_chunk[9][k] = Y_k[9];
+            Y_chunk[10][k] = Y_k[10];
+            Y_chunk[11][k] = Y_k[11];
+            Y_chunk[12][k] = Y_k[12];
+            Y_chunk[13][k] = Y_k[13];
+            Y_chunk[14][k] = Y_k[14];
+            Y_chunk[15][k] = Y_k[15];
+            Y_chunk[16][k] = Y_k[16];
+            Y_chunk[17][k] = Y_k[17];
+            Y_chunk[18][k] = Y_k[18];
+            Y_chunk[19][k] = Y_k[19];
+            Y_chunk[20][k] = Y_k[20];
+            Y_chunk[21][k] = Y_k[21];
+            Y_chunk[22][k] = Y_k[22];
+            Y_chunk[23][k] = Y_k[23];
+            Y_chunk[24][k] = Y_k[24];
+            Y_chunk[25][k] = Y_k[25];
+            Y_chunk[26][k] = Y_k[26];
+            Y_chunk[27][k] = Y_k[27];
+            Y_chunk[28][k] = Y_k[28];
+            Y_chunk[29][k] = Y_k[29];
+            Y_chunk[30][k] = Y_k[30];
+            Y_chunk[31][k] = Y_k[31];
+            Y_chunk[32][k] = Y_k[32];
+            Y_chunk[33][k] = Y_k[33];
+            Y_chunk[34][k] = Y_k[34];
+            Y_chunk[35][k] = Y_k[35];
+            Y_chunk[36][k] = Y_k[36];
+            Y_chunk[37][k] = Y_k[37];
+            Y_chunk[38][k] = Y_k[38];
+            Y_chunk[39][k] = Y_k[39];
+            Y_chunk[40][k] = Y_k[40];
+            Y_chunk[41][k] = Y_k[41];
+            Y_chunk[42][k] = Y_k[42];
+            Y_chunk[43][k] = Y_k[43];
+            Y_chunk[44][k] = Y_k[44];
+            Y_chunk[45][k] = Y_k[45];
+            Y_chunk[46][k] = Y_k[46];
+            Y_chunk[47][k] = Y_k[47];
+            Y_chunk[48][k] = Y_k[48];
+            Y_chunk[49][k] = Y_k[49];
+            Y_chunk[50][k] = Y_k[50];
+            Y_chunk[51][k] = Y_k[51];
+            Y_chunk[52][k] = Y_k[52];
+            Y_chunk[53][k] = Y_k[53];
+        }
+        for (k = 0; k < n; ++k) {
+            Y[54 * (start + k) + 0] = Y_chunk[0][k];
+            Y[54 * (start + k) + 1] = Y_chunk[1][k];
+            Y[54 * (start + k) + 2] = Y_chunk[2][k];
+            Y[54 * (start + k) + 3] = Y_chunk[3][k];
+            Y[54 * (start + k) + 4] = Y_chunk[4][k];
+            Y[54 * (start + k) + 5] = Y_chunk[5][k];
+            Y[54 * (start + k) + 6] = Y_chunk[6][k];
+            Y[54 * (start + k) + 7] = Y_chunk[7][k];
+            Y[54 * (start + k) + 8] = Y_chunk[8][k];
+            Y[54 * (start + k) + 9] = Y_chunk[9][k];
+            Y[54 * (start + k) + 10] = Y_chunk[10][k];
+            Y[54 * (start + k) + 11] = Y_chunk[11][k];
+            Y[54 * (start + k) + 12] = Y_chunk[12][k];
+            Y[54 * (start + k) + 13] = Y_chunk[13][k];
+            Y[54 * (start + k) + 14] = Y_chunk[14][k];
+            Y[54 * (start + k) + 15] = Y_chunk[15][k];
+            Y[54 * (start + k) + 16] = Y_chunk[16][k];
+            Y[54 * (start + k) + 17] = Y_chunk[17][k];
+            Y[54 * (start + k) + 18] = Y_chunk[18][k];
+            Y[54 * (start + k) + 19] = Y_chunk[19][k];
+            Y[54 * (start + k) + 20] = Y_chunk[20][k];
+            Y[54 * (start + k) + 21] = Y_chunk[21][k];
+            Y[54 * (start + k) + 22] = Y_chunk[22][k];
+            Y[54 * (start + k) + 23] = Y_chunk[23][k];
+            Y[54 * (start + k) + 24] = Y_chunk[24][k];
+            Y[54 * (start + k) + 25] = Y_chunk[25][k];
+            Y[54 * (start + k) + 26] = Y_chunk[26][k];
+            Y[54 * (start + k) + 27] = Y_chunk[27][k];
+            Y[54 * (start + k) + 28] = Y_chunk[28][k];
+            Y[54 * (start + k) + 29] = Y_chunk[29][k];
+            Y[54 * (start + k) + 30] = Y_chunk[30][k];
+            Y[54 * (start + k) + 31] = Y_chunk[31][k];
+            Y[54 * (start + k) + 32] = Y_chunk[32][k];
+            Y[54 * (start + k) + 33] = Y_chunk[33][k];
+            Y[54 * (start + k) + 34] = Y_chunk[34][k];
+            Y[54 * (start + k) + 35] = Y_chunk[35][k];
+            Y[54 * (start + k) + 36] = Y_chunk[36][k];
+            Y[54 * (start + k) + 37] = Y_chunk[37][k];
+            Y[54 * (start + k) + 38] = Y_chunk[38][k];
+            Y[54 * (start + k) + 39] = Y_chunk[39][k];
+            Y[54 * (start + k) + 40] = Y_chunk[40][k];
+            Y[54 * (start + k) + 41] = Y_chunk[41][k];
+            Y[54 * (start + k) + 42] = Y_chunk[42][k];
+            Y[54 * (start + k) + 43] = Y_chunk[43][k];
+            Y[54 * (start + k) + 44] = Y_chunk[44][k];
+            Y[54 * (start + k) + 45] = Y_chunk[45][k];
+            Y[54 * (start + k) + 46] = Y_chunk[46][k];
+            Y[54 * (start + k) + 47] = Y_chunk[47][k];
+            Y[54 * (start + k) + 48] = Y_chunk[48][k];
+            Y[54 * (start + k) + 49] = Y_chunk[49][k];
+            Y[54 * (start + k) + 50] = Y_chunk[50][k];
+            Y[54 * (start + k) + 51] = Y_chunk[51][k];
+            Y[54 * (start + k) + 52] = Y_chunk[52][k];
+            Y[54 * (start + k) + 53] = Y_chunk[53][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_torque_regressor(q + 3 * i, dq + 3 * i, ddq + 3 * i, p, Y + 54 * i);
+    }
+#endif
+}
+
+void arm3_momentum_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Yp, arm3_real *Yh)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real Yp_chunk[54][ARM3_BATCH_CHUNK];
+    arm3_real Yh_chunk[54][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real Yp_k[54];
+            arm3_real Yh_k[54];
+            arm3_momentum_regressor(q_k, dq_k, p, Yp_k, Yh_k);
+            Yp_chunk[0][k] = Yp_k[0];
+            Yp_chunk[1][k] = Yp_k[1];
+            Yp_chunk[2][k] = Yp_k[2];
+            Yp_chunk[3][k] = Yp_k[3];
+            Yp_chunk[4][k] = Yp_k[4];
+            Yp_chunk[5][k] = Yp_k[5];
+            Yp_chunk[6][k] = Yp_k[6];
+            Yp_chunk[7][k] = Yp_k[7];
+            Yp_chunk[8][k] = Yp_k[8];
+            Yp_chunk[9][k] = Yp_k[9];
+            Yp_chunk[10][k] = Yp_k[10];
+            Yp_chunk[11][k] = Yp_k[11];
+            Yp_chunk[12][k] = Yp_k[12];
+            Yp_chunk[13][k] = Yp_k[13];
+            Yp_chunk[14][k] = Yp_k[14];
+            Yp_chunk[15][k] = Yp_k[15];
+            Yp_chunk[16][k] = Yp_k[16];
+            Yp_chunk[17][k] = Yp_k[17];
+            Yp_chunk[18][k] = Yp_k[18];
+            Yp_chunk[19][k] = Yp_k[19];
+            Yp_chunk[20][k] = Yp_k[20];
+            Yp_chunk[21][k] = Yp_k[21];
+            Yp_chunk[22][k] = Yp_k[22];
+            Yp_chunk[23][k] = Yp_k[23];
+            Yp_chunk[24][k] = Yp_k[24];
+            Yp_chunk[25][k] = Yp_k[25];
+            Yp_chunk[26][k] = Yp_k[26];
+            Yp_chunk[27][k] = Yp_k[27];
+            Yp_chunk[28][k] = Yp_k[28];
+            Yp_chunk[29][k] = Yp_k[29];
+            Yp_chunk[30][k] = Yp_k[30];
+            Yp_chunk[31][k] = Yp_k[31];
+            Yp_chunk[32][k] = Yp_k[32];
+            Yp_chunk[33][k] = Yp_k[33];
+            Yp_chunk[34][k] = Yp_k[34];
+            Yp_chunk[35][k] = Yp_k[35];
+            Yp_chunk[36][k] = Yp_k[36];
+            Yp_chunk[37][k] = Yp_k[37];
+            Yp_chunk[38][k] = Yp_k[38];
+            Yp_chunk[39][k] = Yp_k[39];
+            Yp_chunk[40][k] = Yp_k[40];
+            Yp_chunk[41][k] = Yp_k[41];
+            Yp_chunk[42][k] = Yp_k[42];
+            Yp_chunk[43][k] = Yp_k[43];
+            Yp_chunk[44][k] = Yp_k[44];
+            Yp_chunk[45][k] = Yp_k[45];
+            Yp_chunk[46][k] = Yp_k[46];
+            Yp_chunk[47][k] = Yp_k[47];
+            Yp_chunk[48][k] = Yp_k[48];
+            Yp_chunk[49][k] = Yp_k[49];
+            Yp_chunk[50][k] = Yp_k[50];
+            Yp_chunk[51][k] = Yp_k[51];
+            Yp_chunk[52][k] = Yp_k[52];
+            Yp_chunk[53][k] = Yp_k[53];
+            Yh_chunk[0][k] = Yh_k[0];
+            Yh_chunk[1][k] = Yh_k[1];
+            Yh_chunk[2][k] = Yh_k[2];
+            Yh_chunk[3][k] = Yh_k[3];
+            Yh_chunk[4][k] = Yh_k[4];
+            Yh_chunk[5][k] = Yh_k[5];
+            Yh_chunk[6][k] = Yh_k[6];
+            Yh_chunk[7][k] = Yh_k[7];
+            Yh_chunk[8][k] = Yh_k[8];
+            Yh_chunk[9][k] = Yh_k[9];
+            Yh_chunk[10][k] = Yh_k[10];
+            Yh_chunk[11][k] = Yh_k[11];
+            Yh_chunk[12][k] = Yh_k[12];
+            Yh_chunk[13][k] = Yh_k[13];
+            Yh_chunk[14][k] = Yh_k[14];
+            Yh_chunk[15][k] = Yh_k[15];
+            Yh_chunk[16][k] = Yh_k[16];
+            Yh_chunk[17][k] = Yh_k[17];
+            Yh_chunk[18][k] = Yh_k[18];
+            Yh_chunk[19][k] = Yh_k[19];
+            Yh_chunk[20][k] = Yh_k[20];
+            Yh_chunk[21][k] = Yh_k[21];
+            Yh_chunk[22][k] = Yh_k[22];
+            Yh_chunk[23][k] = Yh_k[23];
+            Yh_chunk[24][k] = Yh_k[24];
+            Yh_chunk[25][k] = Yh_k[25];
+            Yh_chunk[26][k] = Yh_k[26];
+            Yh_chunk[27][k] = Yh_k[27];
+            Yh_chunk[28][k] = Yh_k[28];
+            Yh_chunk[29][k] = Yh_k[29];
+            Yh_chunk[30][k] = Yh_k[30];
+            Yh_chunk[31][k] = Yh_k[31];
+            Yh_chunk[32][k] = Yh_k[32];
+            Yh_chunk[33][k] = Yh_k[33];
+            Yh_chunk[34][k] = Yh_k[34];
+            Yh_chunk[35][k] = Yh_k[35];
+            Yh_chunk[36][k] = Yh_k[36];
+            Yh_chunk[37][k] = Yh_k[37];
+            Yh_chunk[38][k] = Yh_k[38];
+            Yh_chunk[39][k] = Yh_k[39];
+            Yh_chunk[40][k] = Yh_k[40];
+            Yh_chunk[41][k] = Yh_k[41];
+            Yh_chunk[42][k] = Yh_k[42];
+            Yh_chunk[43][k] = Yh_k[43];
+            Yh_chunk[44][k] = Yh_k[44];
+            Yh_chunk[45][k] = Yh_k[45];
+            Yh_chunk[46][k] = Yh_k[46];
+            Yh_chunk[47][k] = Yh_k[47];
+            Yh_chunk[48][k] = Yh_k[48];
+            Yh_chunk[49][k] = Yh_k[49];
+            Yh_chunk[50][k] = Yh_k[50];
+            Yh_chunk[51][k] = Yh_k[51];
+            Yh_chunk[52][k] = Yh_k[52];
+            Yh_chunk[53][k] = Yh_k[53];
+        }
+        for (k = 0; k < n; ++k) {
+            Yp[54 * (start + k) + 0] = Yp_chunk[0][k];
+            Yp[54 * (start + k) + 1] = Yp_chunk[1][k];
+            Yp[54 * (start + k) + 2] = Yp_chunk[2][k];
+            Yp[54 * (start + k) + 3] = Yp_chunk[3][k];
+            Yp[54 * (start + k) + 4] = Yp_chunk[4][k];
+            Yp[54 * (start + k) + 5] = Yp_chunk[5][k];
+            Yp[54 * (start + k) + 6] = Yp_chunk[6][k];
+            Yp[54 * (start + k) + 7] = Yp_chunk[7][k];
+            Yp[54 * (start + k) + 8] = Yp_chunk[8][k];
+            Yp[54 * (start + k) + 9] = Yp_chunk[9][k];
+            Yp[54 * (start + k) + 10] = Yp_chunk[10][k];
+            Yp[54 * (start + k) + 11] = Yp_chunk[11][k];
+            Yp[54 * (start + k) + 12] = Yp_chunk[12][k];
+            Yp[54 * (start + k) + 13] = Yp_chunk[13][k];
+            Yp[54 * (start + k) + 14] = Yp_chunk[14][k];
+            Yp[54 * (start + k) + 15] = Yp_chunk[15][k];
+            Yp[54 * (start + k) + 16] = Yp_chunk[16][k];
+            Yp[54 * (start + k) + 17] = Yp_chunk[17][k];
+            Yp[54 * (start + k) + 18] = Yp_chunk[18][k];
+            Yp[54 * (start + k) + 19] = Yp_chunk[19][k];
+            Yp[54 * (start + k) + 20] = Yp_chunk[20][k];
+            Yp[54 * (start + k) + 21] = Yp_chunk[21][k];
+            Yp[54 * (start + k) + 22] = Yp_chunk[22][k];
+            Yp[54 * (start + k) + 23] = Yp_chunk[23][k];
+            Yp[54 * (start + k) + 24] = Yp_chunk[24][k];
+            Yp[54 * (start + k) + 25] = Yp_chunk[25][k];
+            Yp[54 * (start + k) + 26] = Yp_chunk[26][k];
+            Yp[54 * (start + k) + 27] = Yp_chunk[27][k];
+            Yp[54 * (start + k) + 28] = Yp_chunk[28][k];
+            Yp[54 * (start + k) + 29] = Yp_chunk[29][k];
+            Yp[54 * (start + k) + 30] = Yp_chunk[30][k];
+            Yp[54 * (start + k) + 31] = Yp_chunk[31][k];
+            Yp[54 * (start + k) + 32] = Yp_chunk[32][k];
+            Yp[54 * (start + k) + 33] = Yp_chunk[33][k];
+            Yp[54 * (start + k) + 34] = Yp_chunk[34][k];
+            Yp[54 * (start + k) + 35] = Yp_chunk[35][k];
+            Yp[54 * (start + k) + 36] = Yp_chunk[36][k];
+            Yp[54 * (start + k) + 37] = Yp_chunk[37][k];
+            Yp[54 * (start + k) + 38] = Yp_chunk[38][k];
+            Yp[54 * (start + k) + 39] = Yp_chunk[39][k];
+            Yp[54 * (start + k) + 40] = Yp_chunk[40][k];
+            Yp[54 * (start + k) + 41] = Yp_chunk[41][k];
+            Yp[54 * (start + k) + 42] = Yp_chunk[42][k];
+            Yp[54 * (start + k) + 43] = Yp_chunk[43][k];
+            Yp[54 * (start + k) + 44] = Yp_chunk[44][k];
+            Yp[54 * (start + k) + 45] = Yp_chunk[45][k];
+            Yp[54 * (start + k) + 46] = Yp_chunk[46][k];
+            Yp[54 * (start + k) + 47] = Yp_chunk[47][k];
+            Yp[54 * (start + k) + 48] = Yp_chunk[48][k];
+            Yp[54 * (start + k) + 49] = Yp_chunk[49][k];
+            Yp[54 * (start + k) + 50] = Yp_chunk[50][k];
+            Yp[54 * (start + k) + 51] = Yp_chunk[51][k];
+            Yp[54 * (start + k) + 52] = Yp_chunk[52][k];
+            Yp[54 * (start + k) + 53] = Yp_chunk[53][k];
+            Yh[54 * (start + k) + 0] = Yh_chunk[0][k];
+            Yh[54 * (start + k) + 1] = Yh_chunk[1][k];
+            Yh[54 * (start + k) + 2] = Yh_chunk[2][k];
+            Yh[54 * (start + k) + 3] = Yh_chunk[3][k];
+            Yh[54 * (start + k) + 4] = Yh_chunk[4][k];
+            Yh[54 * (start + k) + 5] = Yh_chunk[5][k];
+            Yh[54 * (start + k) + 6] = Yh_chunk[6][k];
+            Yh[54 * (start + k) + 7] = Yh_chunk[7][k];
+            Yh[54 * (start + k) + 8] = Yh_chunk[8][k];
+            Yh[54 * (start + k) + 9] = Yh_chunk[9][k];
+            Yh[54 * (start + k) + 10] = Yh_chunk[10][k];
+            Yh[54 * (start + k) + 11] = Yh_chunk[11][k];
+            Yh[54 * (start + k) + 12] = Yh_chunk[12][k];
+            Yh[54 * (start + k) + 13] = Yh_chunk[13][k];
+            Yh[54 * (start + k) + 14] = Yh_chunk[14][k];
+            Yh[54 * (start + k) + 15] = Yh_chunk[15][k];
+            Yh[54 * (start + k) + 16] = Yh_chunk[16][k];
+            Yh[54 * (start + k) + 17] = Yh_chunk[17][k];
+            Yh[54 * (start + k) + 18] = Yh_chunk[18][k];
+            Yh[54 * (start + k) + 19] = Yh_chunk[19][k];
+            Yh[54 * (start + k) + 20] = Yh_chunk[20][k];
+            Yh[54 * (start + k) + 21] = Yh_chunk[21][k];
+            Yh[54 * (start + k) + 22] = Yh_chunk[22][k];
+            Yh[54 * (start + k) + 23] = Yh_chunk[23][k];
+            Yh[54 * (start + k) + 24] = Yh_chunk[24][k];
+            Yh[54 * (start + k) + 25] = Yh_chunk[25][k];
+            Yh[54 * (start + k) + 26] = Yh_chunk[26][k];
+            Yh[54 * (start + k) + 27] = Yh_chunk[27][k];
+            Yh[54 * (start + k) + 28] = Yh_chunk[28][k];
+            Yh[54 * (start + k) + 29] = Yh_chunk[29][k];
+            Yh[54 * (start + k) + 30] = Yh_chunk[30][k];
+            Yh[54 * (start + k) + 31] = Yh_chunk[31][k];
+            Yh[54 * (start + k) + 32] = Yh_chunk[32][k];
+            Yh[54 * (start + k) + 33] = Yh_chunk[33][k];
+            Yh[54 * (start + k) + 34] = Yh_chunk[34][k];
+            Yh[54 * (start + k) + 35] = Yh_chunk[35][k];
+            Yh[54 * (start + k) + 36] = Yh_chunk[36][k];
+            Yh[54 * (start + k) + 37] = Yh_chunk[37][k];
+            Yh[54 * (start + k) + 38] = Yh_chunk[38][k];
+            Yh[54 * (start + k) + 39] = Yh_chunk[39][k];
+            Yh[54 * (start + k) + 40] = Yh_chunk[40][k];
+            Yh[54 * (start + k) + 41] = Yh_chunk[41][k];
+            Yh[54 * (start + k) + 42] = Yh_chunk[42][k];
+            Yh[54 * (start + k) + 43] = Yh_chunk[43][k];
+            Yh[54 * (start + k) + 44] = Yh_chunk[44][k];
+            Yh[54 * (start + k) + 45] = Yh_chunk[45][k];
+            Yh[54 * (start + k) + 46] = Yh_chunk[46][k];
+            Yh[54 * (start + k) + 47] = Yh_chunk[47][k];
+            Yh[54 * (start + k) + 48] = Yh_chunk[48][k];
+            Yh[54 * (start + k) + 49] = Yh_chunk[49][k];
+            Yh[54 * (start + k) + 50] = Yh_chunk[50][k];
+            Yh[54 * (start + k) + 51] = Yh_chunk[51][k];
+            Yh[54 * (start + k) + 52] = Yh_chunk[52][k];
+            Yh[54 * (start + k) + 53] = Yh_chunk[53][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_momentum_regressor(q + 3 * i, dq + 3 * i, p, Yp + 54 * i, Yh + 54 * i);
+    }
+#endif
+}
+
+void arm3_base_torque_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *ddq, const arm3_params *p, arm3_real *Yb)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real ddq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real Yb_chunk[45][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+            ddq_in[0][k] = ddq[3 * (start + k) + 0];
+            ddq_in[1][k] = ddq[3 * (start + k) + 1];
+            ddq_in[2][k] = ddq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real ddq_k[3];
+            ddq_k[0] = ddq_in[0][k];
+            ddq_k[1] = ddq_in[1][k];
+            ddq_k[2] = ddq_in[2][k];
+            arm3_real Yb_k[45];
+            arm3_base_torque_regressor(q_k, dq_k, ddq_k, p, Yb_k);
+            Yb_chunk[0][k] = Yb_k[0];
+            Yb_chunk[1][k] = Yb_k[1];
+            Yb_chunk[2][k] = Yb_k[2];
+            Yb_chunk[3][k] = Yb_k[3];
+            Yb_chunk[4][k] = Yb_k[4];
+            Yb_chunk[5][k] = Yb_k[5];
+            Yb_chunk[6][k] = Yb_k[6];
+            Yb_chunk[7][k] = Yb_k[7];
+            Yb_chunk[8][k] = Yb_k[8];
+            Yb_chunk[9][k] = Yb_k[9];
+            Yb_chunk[10][k] = Yb_k[10];
+            Yb_chunk[11][k] = Yb_k[11];
+            Yb_chunk[12][k] = Yb_k[12];
+            Yb_chunk[13][k] = Yb_k[13];
+            Yb_chunk[14][k] = Yb_k[14];
+            Yb_chunk[15][k] = Yb_k[15];
+            Yb_chunk[16][k] = Yb_k[16];
+            Yb_chunk[17][k] = Yb_k[17];
+            Yb_chunk[18][k] = Yb_k[18];
+            Yb_chunk[19][k] = Yb_k[19];
+            Yb_chunk[20][k] = Yb_k[20];
+            Yb_chunk[21][k] = Yb_k[21];
+            Yb_chunk[22][k] = Yb_k[22];
+            Yb_chunk[23][k] = Yb_k[23];
+            Yb_chunk[24][k] = Yb_k[24];
+            Yb_chunk[25][k] = Yb_k[25];
+            Yb_chunk[26][k] = Yb_k[26];
+            Yb_chunk[27][k] = Yb_k[27];
+            Yb_chunk[28][k] = Yb_k[28];
+            Yb_chunk[29][k] = Yb_k[29];
+            Yb_chunk[30][k] = Yb_k[30];
+            Yb_chunk[31][k] = Yb_k[31];
+            Yb_chunk[32][k] = Yb_k[32];
+            Yb_chunk[33][k] = Yb_k[33];
+            Yb_chunk[34][k] = Yb_k[34];
+            Yb_chunk[35][k] = Yb_k[35];
+            Yb_chunk[36][k] = Yb_k[36];
+            Yb_chunk[37][k] = Yb_k[37];
+            Yb_chunk[38][k] = Yb_k[38];
+            Yb_chunk[39][k] = Yb_k[39];
+            Yb_chunk[40][k] = Yb_k[40];
+            Yb_chunk[41][k] = Yb_k[41];
+            Yb_chunk[42][k] = Yb_k[42];
+            Yb_chunk[43][k] = Yb_k[43];
+            Yb_chunk[44][k] = Yb_k[44];
+        }
+        for (k = 0; k < n; ++k) {
+            Yb[45 * (start + k) + 0] = Yb_chunk[0][k];
+            Yb[45 * (start + k) + 1] = Yb_chunk[1][k];
+            Yb[45 * (start + k) + 2] = Yb_chunk[2][k];
+            Yb[45 * (start + k) + 3] = Yb_chunk[3][k];
+            Yb[45 * (start + k) + 4] = Yb_chunk[4][k];
+            Yb[45 * (start + k) + 5] = Yb_chunk[5][k];
+            Yb[45 * (start + k) + 6] = Yb_chunk[6][k];
+            Yb[45 * (start + k) + 7] = Yb_chunk[7][k];
+            Yb[45 * (start + k) + 8] = Yb_chunk[8][k];
+            Yb[45 * (start + k) + 9] = Yb_chunk[9][k];
+            Yb[45 * (start + k) + 10] = Yb_chunk[10][k];
+            Yb[45 * (start + k) + 11] = Yb_chunk[11][k];
+            Yb[45 * (start + k) + 12] = Yb_chunk[12][k];
+            Yb[45 * (start + k) + 13] = Yb_chunk[13][k];
+            Yb[45 * (start + k) + 14] = Yb_chunk[14][k];
+            Yb[45 * (start + k) + 15] = Yb_chunk[15][k];
+            Yb[45 * (start + k) + 16] = Yb_chunk[16][k];
+            Yb[45 * (start + k) + 17] = Yb_chunk[17][k];
+            Yb[45 * (start + k) + 18] = Yb_chunk[18][k];
+            Yb[45 * (start + k) + 19] = Yb_chunk[19][k];
+            Yb[45 * (start + k) + 20] = Yb_chunk[20][k];
+            Yb[45 * (start + k) + 21] = Yb_chunk[21][k];
+            Yb[45 * (start + k) + 22] = Yb_chunk[22][k];
+            Yb[45 * (start + k) + 23] = Yb_chunk[23][k];
+            Yb[45 * (start + k) + 24] = Yb_chunk[24][k];
+            Yb[45 * (start + k) + 25] = Yb_chunk[25][k];
+            Yb[45 * (start + k) + 26] = Yb_chunk[26][k];
+            Yb[45 * (start + k) + 27] = Yb_chunk[27][k];
+            Yb[45 * (start + k) + 28] = Yb_chunk[28][k];
+            Yb[45 * (start + k) + 29] = Yb_chunk[29][k];
+            Yb[45 * (start + k) + 30] = Yb_chunk[30][k];
+            Yb[45 * (start + k) + 31] = Yb_chunk[31][k];
+            Yb[45 * (start + k) + 32] = Yb_chunk[32][k];
+            Yb[45 * (start + k) + 33] = Yb_chunk[33][k];
+            Yb[45 * (start + k) + 34] = Yb_chunk[34][k];
+            Yb[45 * (start + k) + 35] = Yb_chunk[35][k];
+            Yb[45 * (start + k) + 36] = Yb_chunk[36][k];
+            Yb[45 * (start + k) + 37] = Yb_chunk[37][k];
+            Yb[45 * (start + k) + 38] = Yb_chunk[38][k];
+            Yb[45 * (start + k) + 39] = Yb_chunk[39][k];
+            Yb[45 * (start + k) + 40] = Yb_chunk[40][k];
+            Yb[45 * (start + k) + 41] = Yb_chunk[41][k];
+            Yb[45 * (start + k) + 42] = Yb_chunk[42][k];
+            Yb[45 * (start + k) + 43] = Yb_chunk[43][k];
+            Yb[45 * (start + k) + 44] = Yb_chunk[44][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_base_torque_regressor(q + 3 * i, dq + 3 * i, ddq + 3 * i, p, Yb + 45 * i);
+    }
+#endif
+}
+
+void arm3_base_momentum_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Ypb, arm3_real *Yhb)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real q_in[3][ARM3_BATCH_CHUNK];
+    arm3_real dq_in[3][ARM3_BATCH_CHUNK];
+    arm3_real Ypb_chunk[45][ARM3_BATCH_CHUNK];
+    arm3_real Yhb_chunk[45][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            q_in[0][k] = q[3 * (start + k) + 0];
+            q_in[1][k] = q[3 * (start + k) + 1];
+            q_in[2][k] = q[3 * (start + k) + 2];
+            dq_in[0][k] = dq[3 * (start + k) + 0];
+            dq_in[1][k] = dq[3 * (start + k) + 1];
+            dq_in[2][k] = dq[3 * (start + k) + 2];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real q_k[3];
+            q_k[0] = q_in[0][k];
+            q_k[1] = q_in[1][k];
+            q_k[2] = q_in[2][k];
+            arm3_real dq_k[3];
+            dq_k[0] = dq_in[0][k];
+            dq_k[1] = dq_in[1][k];
+            dq_k[2] = dq_in[2][k];
+            arm3_real Ypb_k[45];
+            arm3_real Yhb_k[45];
+            arm3_base_momentum_regressor(q_k, dq_k, p, Ypb_k, Yhb_k);
+            Ypb_chunk[0][k] = Ypb_k[0];
+            Ypb_chunk[1][k] = Ypb_k[1];
+            Ypb_chunk[2][k] = Ypb_k[2];
+            Ypb_chunk[3][k] = Ypb_k[3];
+            Ypb_chunk[4][k] = Ypb_k[4];
+            Ypb_chunk[5][k] = Ypb_k[5];
+            Ypb_chunk[6][k] = Ypb_k[6];
+            Ypb_chunk[7][k] = Ypb_k[7];
+            Ypb_chunk[8][k] = Ypb_k[8];
+            Ypb_chunk[9][k] = Ypb_k[9];
+            Ypb_chunk[10][k] = Ypb_k[10];
+            Ypb_chunk[11][k] = Ypb_k[11];
+            Ypb_chunk[12][k] = Ypb_k[12];
+            Ypb_chunk[13][k] = Ypb_k[13];
+            Ypb_chunk[14][k] = Ypb_k[14];
+            Ypb_chunk[15][k] = Ypb_k[15];
+            Ypb_chunk[16][k] = Ypb_k[16];
+            Ypb_chunk[17][k] = Ypb_k[17];
+            Ypb_chunk[18][k] = Ypb_k[18];
+            Ypb_chunk[19][k] = Ypb_k[19];
+            Ypb_chunk[20][k] = Ypb_k[20];
+            Ypb_chunk[21][k] = Ypb_k[21];
+            Ypb_chunk[22][k] = Ypb_k[22];
+            Ypb_chunk[23][k] = Ypb_k[23];
+            Ypb_chunk[24][k] = Ypb_k[24];
+            Ypb_chunk[25][k] = Ypb_k[25];
+            Ypb_chunk[26][k] = Ypb_k[26];
+            Ypb_chunk[27][k] = Ypb_k[27];
+            Ypb_chunk[28][k] = Ypb_k[28];
+            Ypb_chunk[29][k] = Ypb_k[29];
+            Ypb_chunk[30][k] = Ypb_k[30];
+            Ypb_chunk[31][k] = Ypb_k[31];
+            Ypb_chunk[32][k] = Ypb_k[32];
+            Ypb_chunk[33][k] = Ypb_k[33];
+            Ypb_chunk[34][k] = Ypb_k[34];
+            Ypb_chunk[35][k] = Ypb_k[35];
+            Ypb_chunk[36][k] = Ypb_k[36];
+            Ypb_chunk[37][k] = Ypb_k[37];
+            Ypb_chunk[38][k] = Ypb_k[38];
+            Ypb_chunk[39][k] = Ypb_k[39];
+            Ypb_chunk[40][k] = Ypb_k[40];
+            Ypb_chunk[41][k] = Ypb_k[41];
+            Ypb_chunk[42][k] = Ypb_k[42];
+            Ypb_chunk[43][k] = Ypb_k[43];
+            Ypb_chunk[44][k] = Ypb_k[44];
+            Yhb_chunk[0][k] = Yhb_k[0];
+            Yhb_chunk[1][k] = Yhb_k[1];
+            Yhb_chunk[2][k] = Yhb_k[2];
+            Yhb_chunk[3][k] = Yhb_k[3];
+            Yhb_chunk[4][k] = Yhb_k[4];
+            Yhb_chunk[5][k] = Yhb_k[5];
+            Yhb_chunk[6][k] = Yhb_k[6];
+            Yhb_chunk[7][k] = Yhb_k[7];
+            Yhb_chunk[8][k] = Yhb_k[8];
+            Yhb_chunk[9][k] = Yhb_k[9];
+            Yhb_chunk[10][k] = Yhb_k[10];
+            Yhb_chunk[11][k] = Yhb_k[11];
+            Yhb_chunk[12][k] = Yhb_k[12];
+            Yhb_chunk[13][k] = Yhb_k[13];
+            Yhb_chunk[14][k] = Yhb_k[14];
+            Yhb_chunk[15][k] = Yhb_k[15];
+            Yhb_chunk[16][k] = Yhb_k[16];
+            Yhb_chunk[17][k] = Yhb_k[17];
+            Yhb_chunk[18][k] = Yhb_k[18];
+            Yhb_chunk[19][k] = Yhb_k[19];
+            Yhb_chunk[20][k] = Yhb_k[20];
+            Yhb_chunk[21][k] = Yhb_k[21];
+            Yhb_chunk[22][k] = Yhb_k[22];
+            Yhb_chunk[23][k] = Yhb_k[23];
+            Yhb_chunk[24][k] = Yhb_k[24];
+            Yhb_chunk[25][k] = Yhb_k[25];
+            Yhb_chunk[26][k] = Yhb_k[26];
+            Yhb_chunk[27][k] = Yhb_k[27];
+            Yhb_chunk[28][k] = Yhb_k[28];
+            Yhb_chunk[29][k] = Yhb_k[29];
+            Yhb_chunk[30][k] = Yhb_k[30];
+            Yhb_chunk[31][k] = Yhb_k[31];
+            Yhb_chunk[32][k] = Yhb_k[32];
+            Yhb_chunk[33][k] = Yhb_k[33];
+            Yhb_chunk[34][k] = Yhb_k[34];
+            Yhb_chunk[35][k] = Yhb_k[35];
+            Yhb_chunk[36][k] = Yhb_k[36];
+            Yhb_chunk[37][k] = Yhb_k[37];
+            Yhb_chunk[38][k] = Yhb_k[38];
+            Yhb_chunk[39][k] = Yhb_k[39];
+            Yhb_chunk[40][k] = Yhb_k[40];
+            Yhb_chunk[41][k] = Yhb_k[41];
+            Yhb_chunk[42][k] = Yhb_k[42];
+            Yhb_chunk[43][k] = Yhb_k[43];
+            Yhb_chunk[44][k] = Yhb_k[44];
+        }
+        for (k = 0; k < n; ++k) {
+            Ypb[45 * (start + k) + 0] = Ypb_chunk[0][k];
+            Ypb[45 * (start + k) + 1] = Ypb_chunk[1][k];
+            Ypb[45 * (start + k) + 2] = Ypb_chunk[2][k];
+            Ypb[45 * (start + k) + 3] = Ypb_chunk[3][k];
+            Ypb[45 * (start + k) + 4] = Ypb_chunk[4][k];
+            Ypb[45 * (start + k) + 5] = Ypb_chunk[5][k];
+            Ypb[45 * (start + k) + 6] = Ypb_chunk[6][k];
+            Ypb[45 * (start + k) + 7] = Ypb_chunk[7][k];
+            Ypb[45 * (start + k) + 8] = Ypb_chunk[8][k];
+            Ypb[45 * (start + k) + 9] = Ypb_chunk[9][k];
+            Ypb[45 * (start + k) + 10] = Ypb_chunk[10][k];
+            Ypb[45 * (start + k) + 11] = Ypb_chunk[11][k];
+            Ypb[45 * (start + k) + 12] = Ypb_chunk[12][k];
+            Ypb[45 * (start + k) + 13] = Ypb_chunk[13][k];
+            Ypb[45 * (start + k) + 14] = Ypb_chunk[14][k];
+            Ypb[45 * (start + k) + 15] = Ypb_chunk[15][k];
+            Ypb[45 * (start + k) + 16] = Ypb_chunk[16][k];
+            Ypb[45 * (start + k) + 17] = Ypb_chunk[17][k];
+            Ypb[45 * (start + k) + 18] = Ypb_chunk[18][k];
+            Ypb[45 * (start + k) + 19] = Ypb_chunk[19][k];
+            Ypb[45 * (start + k) + 20] = Ypb_chunk[20][k];
+            Ypb[45 * (start + k) + 21] = Ypb_chunk[21][k];
+            Ypb[45 * (start + k) + 22] = Ypb_chunk[22][k];
+            Ypb[45 * (start + k) + 23] = Ypb_chunk[23][k];
+            Ypb[45 * (start + k) + 24] = Ypb_chunk[24][k];
+            Ypb[45 * (start + k) + 25] = Ypb_chunk[25][k];
+            Ypb[45 * (start + k) + 26] = Ypb_chunk[26][k];
+            Ypb[45 * (start + k) + 27] = Ypb_chunk[27][k];
+            Ypb[45 * (start + k) + 28] = Ypb_chunk[28][k];
+            Ypb[45 * (start + k) + 29] = Ypb_chunk[29][k];
+            Ypb[45 * (start + k) + 30] = Ypb_chunk[30][k];
+            Ypb[45 * (start + k) + 31] = Ypb_chunk[31][k];
+            Ypb[45 * (start + k) + 32] = Ypb_chunk[32][k];
+            Ypb[45 * (start + k) + 33] = Ypb_chunk[33][k];
+            Ypb[45 * (start + k) + 34] = Ypb_chunk[34][k];
+            Ypb[45 * (start + k) + 35] = Ypb_chunk[35][k];
+            Ypb[45 * (start + k) + 36] = Ypb_chunk[36][k];
+            Ypb[45 * (start + k) + 37] = Ypb_chunk[37][k];
+            Ypb[45 * (start + k) + 38] = Ypb_chunk[38][k];
+            Ypb[45 * (start + k) + 39] = Ypb_chunk[39][k];
+            Ypb[45 * (start + k) + 40] = Ypb_chunk[40][k];
+            Ypb[45 * (start + k) + 41] = Ypb_chunk[41][k];
+            Ypb[45 * (start + k) + 42] = Ypb_chunk[42][k];
+            Ypb[45 * (start + k) + 43] = Ypb_chunk[43][k];
+            Ypb[45 * (start + k) + 44] = Ypb_chunk[44][k];
+            Yhb[45 * (start + k) + 0] = Yhb_chunk[0][k];
+            Yhb[45 * (start + k) + 1] = Yhb_chunk[1][k];
+            Yhb[45 * (start + k) + 2] = Yhb_chunk[2][k];
+            Yhb[45 * (start + k) + 3] = Yhb_chunk[3][k];
+            Yhb[45 * (start + k) + 4] = Yhb_chunk[4][k];
+            Yhb[45 * (start + k) + 5] = Yhb_chunk[5][k];
+            Yhb[45 * (start + k) + 6] = Yhb_chunk[6][k];
+            Yhb[45 * (start + k) + 7] = Yhb_chunk[7][k];
+            Yhb[45 * (start + k) + 8] = Yhb_chunk[8][k];
+            Yhb[45 * (start + k) + 9] = Yhb_chunk[9][k];
+            Yhb[45 * (start + k) + 10] = Yhb_chunk[10][k];
+            Yhb[45 * (start + k) + 11] = Yhb_chunk[11][k];
+            Yhb[45 * (start + k) + 12] = Yhb_chunk[12][k];
+            Yhb[45 * (start + k) + 13] = Yhb_chunk[13][k];
+            Yhb[45 * (start + k) + 14] = Yhb_chunk[14][k];
+            Yhb[45 * (start + k) + 15] = Yhb_chunk[15][k];
+            Yhb[45 * (start + k) + 16] = Yhb_chunk[16][k];
+            Yhb[45 * (start + k) + 17] = Yhb_chunk[17][k];
+            Yhb[45 * (start + k) + 18] = Yhb_chunk[18][k];
+            Yhb[45 * (start + k) + 19] = Yhb_chunk[19][k];
+            Yhb[45 * (start + k) + 20] = Yhb_chunk[20][k];
+            Yhb[45 * (start + k) + 21] = Yhb_chunk[21][k];
+            Yhb[45 * (start + k) + 22] = Yhb_chunk[22][k];
+            Yhb[45 * (start + k) + 23] = Yhb_chunk[23][k];
+            Yhb[45 * (start + k) + 24] = Yhb_chunk[24][k];
+            Yhb[45 * (start + k) + 25] = Yhb_chunk[25][k];
+            Yhb[45 * (start + k) + 26] = Yhb_chunk[26][k];
+            Yhb[45 * (start + k) + 27] = Yhb_chunk[27][k];
+            Yhb[45 * (start + k) + 28] = Yhb_chunk[28][k];
+            Yhb[45 * (start + k) + 29] = Yhb_chunk[29][k];
+            Yhb[45 * (start + k) + 30] = Yhb_chunk[30][k];
+            Yhb[45 * (start + k) + 31] = Yhb_chunk[31][k];
+            Yhb[45 * (start + k) + 32] = Yhb_chunk[32][k];
+            Yhb[45 * (start + k) + 33] = Yhb_chunk[33][k];
+            Yhb[45 * (start + k) + 34] = Yhb_chunk[34][k];
+            Yhb[45 * (start + k) + 35] = Yhb_chunk[35][k];
+            Yhb[45 * (start + k) + 36] = Yhb_chunk[36][k];
+            Yhb[45 * (start + k) + 37] = Yhb_chunk[37][k];
+            Yhb[45 * (start + k) + 38] = Yhb_chunk[38][k];
+            Yhb[45 * (start + k) + 39] = Yhb_chunk[39][k];
+            Yhb[45 * (start + k) + 40] = Yhb_chunk[40][k];
+            Yhb[45 * (start + k) + 41] = Yhb_chunk[41][k];
+            Yhb[45 * (start + k) + 42] = Yhb_chunk[42][k];
+            Yhb[45 * (start + k) + 43] = Yhb_chunk[43][k];
+            Yhb[45 * (start + k) + 44] = Yhb_chunk[44][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_base_momentum_regressor(q + 3 * i, dq + 3 * i, p, Ypb + 45 * i, Yhb + 45 * i);
+    }
+#endif
+}
+
+void arm3_base_parameters_batch(size_t count, const arm3_real *theta, const arm3_params *p, arm3_real *theta_b)
+{
+#ifdef ARM3_BATCH_SIMD
+    arm3_real theta_in[18][ARM3_BATCH_CHUNK];
+    arm3_real theta_b_chunk[15][ARM3_BATCH_CHUNK];
+    size_t start, n, k;
+    for (start = 0; start < count; start += n) {
+        n = count - start < ARM3_BATCH_CHUNK ? count - start : ARM3_BATCH_CHUNK;
+        for (k = 0; k < n; ++k) {
+            theta_in[0][k] = theta[18 * (start + k) + 0];
+            theta_in[1][k] = theta[18 * (start + k) + 1];
+            theta_in[2][k] = theta[18 * (start + k) + 2];
+            theta_in[3][k] = theta[18 * (start + k) + 3];
+            theta_in[4][k] = theta[18 * (start + k) + 4];
+            theta_in[5][k] = theta[18 * (start + k) + 5];
+            theta_in[6][k] = theta[18 * (start + k) + 6];
+            theta_in[7][k] = theta[18 * (start + k) + 7];
+            theta_in[8][k] = theta[18 * (start + k) + 8];
+            theta_in[9][k] = theta[18 * (start + k) + 9];
+            theta_in[10][k] = theta[18 * (start + k) + 10];
+            theta_in[11][k] = theta[18 * (start + k) + 11];
+            theta_in[12][k] = theta[18 * (start + k) + 12];
+            theta_in[13][k] = theta[18 * (start + k) + 13];
+            theta_in[14][k] = theta[18 * (start + k) + 14];
+            theta_in[15][k] = theta[18 * (start + k) + 15];
+            theta_in[16][k] = theta[18 * (start + k) + 16];
+            theta_in[17][k] = theta[18 * (start + k) + 17];
+        }
+        for (k = 0; k < n; ++k) {
+            arm3_real theta_k[18];
+            theta_k[0] = theta_in[0][k];
+            theta_k[1] = theta_in[1][k];
+            theta_k[2] = theta_in[2][k];
+            theta_k[3] = theta_in[3][k];
+            theta_k[4] = theta_in[4][k];
+            theta_k[5] = theta_in[5][k];
+            theta_k[6] = theta_in[6][k];
+            theta_k[7] = theta_in[7][k];
+            theta_k[8] = theta_in[8][k];
+            theta_k[9] = theta_in[9][k];
+            theta_k[10] = theta_in[10][k];
+            theta_k[11] = theta_in[11][k];
+            theta_k[12] = theta_in[12][k];
+            theta_k[13] = theta_in[13][k];
+            theta_k[14] = theta_in[14][k];
+            theta_k[15] = theta_in[15][k];
+            theta_k[16] = theta_in[16][k];
+            theta_k[17] = theta_in[17][k];
+            arm3_real theta_b_k[15];
+            arm3_base_parameters(theta_k, p, theta_b_k);
+            theta_b_chunk[0][k] = theta_b_k[0];
+            theta_b_chunk[1][k] = theta_b_k[1];
+            theta_b_chunk[2][k] = theta_b_k[2];
+            theta_b_chunk[3][k] = theta_b_k[3];
+            theta_b_chunk[4][k] = theta_b_k[4];
+            theta_b_chunk[5][k] = theta_b_k[5];
+            theta_b_chunk[6][k] = theta_b_k[6];
+            theta_b_chunk[7][k] = theta_b_k[7];
+            theta_b_chunk[8][k] = theta_b_k[8];
+            theta_b_chunk[9][k] = theta_b_k[9];
+            theta_b_chunk[10][k] = theta_b_k[10];
+            theta_b_chunk[11][k] = theta_b_k[11];
+            theta_b_chunk[12][k] = theta_b_k[12];
+            theta_b_chunk[13][k] = theta_b_k[13];
+            theta_b_chunk[14][k] = theta_b_k[14];
+        }
+        for (k = 0; k < n; ++k) {
+            theta_b[15 * (start + k) + 0] = theta_b_chunk[0][k];
+            theta_b[15 * (start + k) + 1] = theta_b_chunk[1][k];
+            theta_b[15 * (start + k) + 2] = theta_b_chunk[2][k];
+            theta_b[15 * (start + k) + 3] = theta_b_chunk[3][k];
+            theta_b[15 * (start + k) + 4] = theta_b_chunk[4][k];
+            theta_b[15 * (start + k) + 5] = theta_b_chunk[5][k];
+            theta_b[15 * (start + k) + 6] = theta_b_chunk[6][k];
+            theta_b[15 * (start + k) + 7] = theta_b_chunk[7][k];
+            theta_b[15 * (start + k) + 8] = theta_b_chunk[8][k];
+            theta_b[15 * (start + k) + 9] = theta_b_chunk[9][k];
+            theta_b[15 * (start + k) + 10] = theta_b_chunk[10][k];
+            theta_b[15 * (start + k) + 11] = theta_b_chunk[11][k];
+            theta_b[15 * (start + k) + 12] = theta_b_chunk[12][k];
+            theta_b[15 * (start + k) + 13] = theta_b_chunk[13][k];
+            theta_b[15 * (start + k) + 14] = theta_b_chunk[14][k];
+        }
+    }
+#else
+    size_t i;
+    for (i = 0; i < count; ++i) {
+        arm3_base_parameters(theta + 18 * i, p, theta_b + 15 * i);
+    }
+#endif
+}
+
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s)
 {
 #ifdef ARM3_BATCH_SIMD

@@ -46,6 +46,11 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
 void arm3_operational_space_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *b, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_joint_pd_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_joint_pd_nullspace_damping_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_torque_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *ddq, const arm3_params *p, arm3_real *Y);
+void arm3_momentum_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Yp, arm3_real *Yh);
+void arm3_base_torque_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *ddq, const arm3_params *p, arm3_real *Yb);
+void arm3_base_momentum_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Ypb, arm3_real *Yhb);
+void arm3_base_parameters_batch(size_t count, const arm3_real *theta, const arm3_params *p, arm3_real *theta_b);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
 

@@ -970,6 +970,127 @@ int main(int argc, char **argv)
         {
             arm3_real q[3];
             arm3_real dq[3];
+            arm3_real ddq[3];
+            arm3_real Y[54];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, ddq, 3, CHECK_BOUNDED, &nonfinite);
+            arm3_torque_regressor(q, dq, ddq, pp, Y);
+            bad += check_finite(Y, 54);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_torque_regressor: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real Yp[54];
+            arm3_real Yh[54];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            arm3_momentum_regressor(q, dq, pp, Yp, Yh);
+            bad += check_finite(Yp, 54);
+            bad += check_finite(Yh, 54);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_momentum_regressor: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real ddq[3];
+            arm3_real Yb[45];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, ddq, 3, CHECK_BOUNDED, &nonfinite);
+            arm3_base_torque_regressor(q, dq, ddq, pp, Yb);
+            bad += check_finite(Yb, 45);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_base_torque_regressor: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real Ypb[45];
+            arm3_real Yhb[45];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            arm3_base_momentum_regressor(q, dq, pp, Ypb, Yhb);
+            bad += check_finite(Ypb, 45);
+            bad += check_finite(Yhb, 45);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_base_momentum_regressor: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real theta[18];
+            arm3_real theta_b[15];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, theta, 18, CHECK_BOUNDED, &nonfinite);
+            arm3_base_parameters(theta, pp, theta_b);
+            bad += check_finite(theta_b, 15);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_base_parameters: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real q[3];
+            arm3_real dq[3];
             arm3_observer_state s;
             int nonfinite = 0, bad = 0;
             rng.mode = (int)(next_u64(&rng) % 4);
@@ -1333,6 +1454,126 @@ int main(int argc, char **argv)
                 if (bad) {
                     if (failures < MAX_REPORTS)
                         printf("FAIL arm3_model_terms_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real ddq[3];
+            int j;
+            arm3_real Y[54];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, ddq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_torque_regressor_sc(sin_q, cos_q, q, dq, ddq, pp, Y);
+            bad += check_finite(Y, 54);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_torque_regressor_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real Yp[54];
+            arm3_real Yh[54];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_momentum_regressor_sc(sin_q, cos_q, q, dq, pp, Yp, Yh);
+            bad += check_finite(Yp, 54);
+            bad += check_finite(Yh, 54);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_momentum_regressor_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            arm3_real ddq[3];
+            int j;
+            arm3_real Yb[45];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            fill(&rng, ddq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_base_torque_regressor_sc(sin_q, cos_q, q, dq, ddq, pp, Yb);
+            bad += check_finite(Yb, 45);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_base_torque_regressor_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
+                    ++failures;
+                }
+            }
+        }
+        {
+            arm3_real sin_q[3];
+            arm3_real cos_q[3];
+            arm3_real q[3];
+            arm3_real dq[3];
+            int j;
+            arm3_real Ypb[45];
+            arm3_real Yhb[45];
+            int nonfinite = 0, bad = 0;
+            rng.mode = (int)(next_u64(&rng) % 4);
+            rng.mode = rng.mode == 3 ? 0 : rng.mode;
+            rng.inject = next_u64(&rng) % 8 == 0;
+            fill(&rng, q, 3, CHECK_ANGLE, &nonfinite);
+            fill(&rng, dq, 3, CHECK_BOUNDED, &nonfinite);
+            for (j = 0; j < 3; ++j) sin_q[j] = (arm3_real)sin((double)q[j]);
+            for (j = 0; j < 3; ++j) cos_q[j] = (arm3_real)cos((double)q[j]);
+            arm3_base_momentum_regressor_sc(sin_q, cos_q, q, dq, pp, Ypb, Yhb);
+            bad += check_finite(Ypb, 45);
+            bad += check_finite(Yhb, 45);
+            if (nonfinite) {
+                ++nonfinite_calls;
+            } else {
+                ++finite_calls;
+                if (bad) {
+                    if (failures < MAX_REPORTS)
+                        printf("FAIL arm3_base_momentum_regressor_sc: %d non-finite outputs from finite inputs (round %ld, angle mode %d)\n", bad, round, rng.mode);
                     ++failures;
                 }
             }

@@ -2811,6 +2811,623 @@ def joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam=0.001, *
     return tau
 
 
+def torque_regressor(q, dq, ddq, *, params=None):
+    """Joint-torque regressor: tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta (theta: docs/identification.md).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        ddq (..., 3): joint accelerations (rad/s^2)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        Y (..., 3, 18): torque regressor (units of tau per unit of theta)
+    """
+    q = _as_input(q, (3,), 'torque_regressor', 'q')
+    dq = _as_input(dq, (3,), 'torque_regressor', 'dq')
+    ddq = _as_input(ddq, (3,), 'torque_regressor', 'ddq')
+    params = _as_params(params, 'torque_regressor')
+    batch = _batch_shape('torque_regressor', ('q', q, 1), ('dq', dq, 1), ('ddq', ddq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    ddq1 = ddq[..., 0]
+    ddq2 = ddq[..., 1]
+    ddq3 = ddq[..., 2]
+    _tmp0 = numpy.cos(q1)
+    _tmp1 = numpy.sin(q2)
+    _tmp2 = numpy.cos(q2)
+    _tmp3 = numpy.sin(q1)
+    _tmp4 = numpy.sin(q3)
+    _tmp5 = numpy.cos(q3)
+    _tmp6 = _tmp0*g0
+    _tmp7 = _tmp6*l1 + ddq1*l1**2
+    _tmp8 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp9 = _tmp8*g0
+    _tmp10 = _tmp2*ddq2*l1
+    _tmp11 = dq2**2
+    _tmp12 = _tmp11*l1
+    _tmp13 = _tmp1*_tmp12
+    _tmp14 = _tmp2*ddq1*l1
+    _tmp15 = 2.0*_tmp14
+    _tmp16 = _tmp1*l1
+    _tmp17 = 2.0*dq1
+    _tmp18 = _tmp17*dq2
+    _tmp19 = _tmp16*_tmp18
+    _tmp20 = ddq1 + ddq2
+    _tmp21 = l2**2
+    _tmp22 = _tmp21*ddq1 + _tmp21*ddq2 + _tmp9*l2
+    _tmp23 = dq3**2
+    _tmp24 = _tmp1*_tmp5 + _tmp2*_tmp4
+    _tmp25 = _tmp24*l1
+    _tmp26 = _tmp4*l2
+    _tmp27 = _tmp23*_tmp26
+    _tmp28 = _tmp17*dq3
+    _tmp29 = _tmp26*_tmp28
+    _tmp30 = 2.0*dq2*dq3
+    _tmp31 = _tmp26*_tmp30
+    _tmp32 = _tmp20 + ddq3
+    _tmp33 = dq1**2
+    _tmp34 = _tmp16*_tmp33
+    _tmp35 = _tmp5*l2
+    _tmp36 = _tmp35*ddq1
+    _tmp37 = _tmp35*ddq2
+    _tmp38 = -_tmp1*_tmp4 + _tmp2*_tmp5
+    _tmp39 = _tmp0*_tmp38 - _tmp24*_tmp3
+    _tmp40 = _tmp25*_tmp33 + _tmp38*ddq1*l1 + _tmp39*g0
+    _tmp41 = _tmp38*ddq1*l1 + _tmp5*ddq1*l2 + _tmp5*ddq2*l2
+    _tmp42 = _tmp36 + _tmp37
+    Y = numpy.empty(batch + (3, 18))
+    Y[..., 0, 0] = 0.0
+    Y[..., 0, 1] = _tmp6
+    Y[..., 0, 2] = ddq1
+    Y[..., 0, 3] = _tmp7
+    Y[..., 0, 4] = _tmp10 - _tmp13 + _tmp15 - _tmp19 + _tmp9
+    Y[..., 0, 5] = _tmp20
+    Y[..., 0, 6] = _tmp10*l2 - _tmp13*l2 + _tmp15*l2 - _tmp19*l2 + _tmp22 + _tmp7
+    Y[..., 0, 7] = -_tmp12*_tmp24 - _tmp18*_tmp25 - _tmp23*_tmp25 - _tmp25*_tmp28 - _tmp25*_tmp30 - _tmp27 - _tmp29 - _tmp31 + _tmp38*ddq2*l1 + _tmp38*ddq3*l1 + _tmp39*g0 + 2.0*_tmp41 + _tmp5*ddq3*l2
+    Y[..., 0, 8] = _tmp32
+    Y[..., 0, 9] = dq1
+    Y[..., 0, 10] = numpy.where(numpy.greater(dq1, 0.0), 1.0, numpy.where(numpy.less(dq1, 0.0), (-1.0), 0.0*dq1))
+    Y[..., 0, 11] = 1.0
+    Y[..., 0, 12] = 0.0
+    Y[..., 0, 13] = 0.0
+    Y[..., 0, 14] = 0.0
+    Y[..., 0, 15] = 0.0
+    Y[..., 0, 16] = 0.0
+    Y[..., 0, 17] = 0.0
+    Y[..., 1, 0] = 0.0
+    Y[..., 1, 1] = 0.0
+    Y[..., 1, 2] = 0.0
+    Y[..., 1, 3] = 0.0
+    Y[..., 1, 4] = _tmp14 + _tmp34 + _tmp9
+    Y[..., 1, 5] = _tmp20
+    Y[..., 1, 6] = _tmp14*l2 + _tmp22 + _tmp34*l2
+    Y[..., 1, 7] = -_tmp27 - _tmp29 - _tmp31 + _tmp35*ddq3 + _tmp40 + 2.0*_tmp42
+    Y[..., 1, 8] = _tmp32
+    Y[..., 1, 9] = 0.0
+    Y[..., 1, 10] = 0.0
+    Y[..., 1, 11] = 0.0
+    Y[..., 1, 12] = dq2
+    Y[..., 1, 13] = numpy.where(numpy.greater(dq2, 0.0), 1.0, numpy.where(numpy.less(dq2, 0.0), (-1.0), 0.0*dq2))
+    Y[..., 1, 14] = 1.0
+    Y[..., 1, 15] = 0.0
+    Y[..., 1, 16] = 0.0
+    Y[..., 1, 17] = 0.0
+    Y[..., 2, 0] = 0.0
+    Y[..., 2, 1] = 0.0
+    Y[..., 2, 2] = 0.0
+    Y[..., 2, 3] = 0.0
+    Y[..., 2, 4] = 0.0
+    Y[..., 2, 5] = 0.0
+    Y[..., 2, 6] = 0.0
+    Y[..., 2, 7] = _tmp11*_tmp26 + _tmp18*_tmp26 + _tmp26*_tmp33 + _tmp36 + _tmp37 + _tmp40
+    Y[..., 2, 8] = _tmp32
+    Y[..., 2, 9] = 0.0
+    Y[..., 2, 10] = 0.0
+    Y[..., 2, 11] = 0.0
+    Y[..., 2, 12] = 0.0
+    Y[..., 2, 13] = 0.0
+    Y[..., 2, 14] = 0.0
+    Y[..., 2, 15] = dq3
+    Y[..., 2, 16] = numpy.where(numpy.greater(dq3, 0.0), 1.0, numpy.where(numpy.less(dq3, 0.0), (-1.0), 0.0*dq3))
+    Y[..., 2, 17] = 1.0
+    return Y
+
+
+def momentum_regressor(q, dq, *, params=None):
+    """Momentum regressors (ddq-free): M dq = Yp theta and C^T dq - g - tau_friction = Yh theta, so tau = d/dt (Yp theta) - Yh theta (the observer's form).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns a tuple:
+        Yp (..., 3, 18): momentum regressor, M dq = Yp theta (units of p per unit of theta)
+        Yh (..., 3, 18): C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta)
+    """
+    q = _as_input(q, (3,), 'momentum_regressor', 'q')
+    dq = _as_input(dq, (3,), 'momentum_regressor', 'dq')
+    params = _as_params(params, 'momentum_regressor')
+    batch = _batch_shape('momentum_regressor', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    _tmp0 = numpy.cos(q2)
+    _tmp1 = numpy.sin(q3)
+    _tmp2 = numpy.cos(q3)
+    _tmp3 = numpy.sin(q2)
+    _tmp4 = numpy.cos(q1)
+    _tmp5 = numpy.sin(q1)
+    _tmp6 = dq1*l1**2
+    _tmp7 = dq2*l1
+    _tmp8 = _tmp0*_tmp7
+    _tmp9 = dq1*l1
+    _tmp10 = _tmp0*_tmp9
+    _tmp11 = 2.0*_tmp10
+    _tmp12 = dq1 + dq2
+    _tmp13 = l2**2
+    _tmp14 = _tmp13*dq1 + _tmp13*dq2
+    _tmp15 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp16 = _tmp15*l1
+    _tmp17 = _tmp16*dq1
+    _tmp18 = _tmp2*l2
+    _tmp19 = _tmp18*dq1
+    _tmp20 = _tmp18*dq2
+    _tmp21 = _tmp19 + _tmp20
+    _tmp22 = _tmp18*dq3 + 2.0*_tmp21
+    _tmp23 = _tmp12 + dq3
+    _tmp24 = _tmp4*g0
+    _tmp25 = _tmp24*l1
+    _tmp26 = _tmp0*_tmp4 - _tmp3*_tmp5
+    _tmp27 = _tmp26*g0
+    _tmp28 = _tmp27*l2
+    _tmp29 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp30 = _tmp15*_tmp4 - _tmp29*_tmp5
+    _tmp31 = _tmp30*g0
+    _tmp32 = dq1**2
+    _tmp33 = _tmp32*l1
+    _tmp34 = _tmp3*_tmp33
+    _tmp35 = _tmp7*dq1
+    _tmp36 = _tmp3*_tmp35
+    _tmp37 = _tmp29*_tmp33 + _tmp29*_tmp35 + _tmp29*_tmp9*dq3 + _tmp31
+    _tmp38 = _tmp1*l2
+    _tmp39 = _tmp38*dq3
+    Yp = numpy.empty(batch + (3, 18))
+    Yp[..., 0, 0] = 0.0
+    Yp[..., 0, 1] = 0.0
+    Yp[..., 0, 2] = dq1
+    Yp[..., 0, 3] = _tmp6
+    Yp[..., 0, 4] = _tmp11 + _tmp8
+    Yp[..., 0, 5] = _tmp12
+    Yp[..., 0, 6] = _tmp11*l2 + _tmp14 + _tmp6 + _tmp8*l2
+    Yp[..., 0, 7] = _tmp15*_tmp7 + _tmp16*dq3 + 2.0*_tmp17 + _tmp22
+    Yp[..., 0, 8] = _tmp23
+    Yp[..., 0, 9] = 0.0
+    Yp[..., 0, 10] = 0.0
+    Yp[..., 0, 11] = 0.0
+    Yp[..., 0, 12] = 0.0
+    Yp[..., 0, 13] = 0.0
+    Yp[..., 0, 14] = 0.0
+    Yp[..., 0, 15] = 0.0
+    Yp[..., 0, 16] = 0.0
+    Yp[..., 0, 17] = 0.0
+    Yp[..., 1, 0] = 0.0
+    Yp[..., 1, 1] = 0.0
+    Yp[..., 1, 2] = 0.0
+    Yp[..., 1, 3] = 0.0
+    Yp[..., 1, 4] = _tmp10
+    Yp[..., 1, 5] = _tmp12
+    Yp[..., 1, 6] = _tmp10*l2 + _tmp14
+    Yp[..., 1, 7] = _tmp17 + _tmp22
+    Yp[..., 1, 8] = _tmp23
+    Yp[..., 1, 9] = 0.0
+    Yp[..., 1, 10] = 0.0
+    Yp[..., 1, 11] = 0.0
+    Yp[..., 1, 12] = 0.0
+    Yp[..., 1, 13] = 0.0
+    Yp[..., 1, 14] = 0.0
+    Yp[..., 1, 15] = 0.0
+    Yp[..., 1, 16] = 0.0
+    Yp[..., 1, 17] = 0.0
+    Yp[..., 2, 0] = 0.0
+    Yp[..., 2, 1] = 0.0
+    Yp[..., 2, 2] = 0.0
+    Yp[..., 2, 3] = 0.0
+    Yp[..., 2, 4] = 0.0
+    Yp[..., 2, 5] = 0.0
+    Yp[..., 2, 6] = 0.0
+    Yp[..., 2, 7] = _tmp17 + _tmp19 + _tmp20
+    Yp[..., 2, 8] = _tmp23
+    Yp[..., 2, 9] = 0.0
+    Yp[..., 2, 10] = 0.0
+    Yp[..., 2, 11] = 0.0
+    Yp[..., 2, 12] = 0.0
+    Yp[..., 2, 13] = 0.0
+    Yp[..., 2, 14] = 0.0
+    Yp[..., 2, 15] = 0.0
+    Yp[..., 2, 16] = 0.0
+    Yp[..., 2, 17] = 0.0
+    Yh = numpy.empty(batch + (3, 18))
+    Yh[..., 0, 0] = 0.0
+    Yh[..., 0, 1] = -_tmp24
+    Yh[..., 0, 2] = 0.0
+    Yh[..., 0, 3] = -_tmp25
+    Yh[..., 0, 4] = -_tmp27
+    Yh[..., 0, 5] = 0.0
+    Yh[..., 0, 6] = -_tmp25 - _tmp28
+    Yh[..., 0, 7] = -_tmp31
+    Yh[..., 0, 8] = 0.0
+    Yh[..., 0, 9] = -dq1
+    Yh[..., 0, 10] = -numpy.where(numpy.greater(dq1, 0.0), 1.0, numpy.where(numpy.less(dq1, 0.0), (-1.0), 0.0*dq1))
+    Yh[..., 0, 11] = (-1.0)
+    Yh[..., 0, 12] = 0.0
+    Yh[..., 0, 13] = 0.0
+    Yh[..., 0, 14] = 0.0
+    Yh[..., 0, 15] = 0.0
+    Yh[..., 0, 16] = 0.0
+    Yh[..., 0, 17] = 0.0
+    Yh[..., 1, 0] = 0.0
+    Yh[..., 1, 1] = 0.0
+    Yh[..., 1, 2] = 0.0
+    Yh[..., 1, 3] = 0.0
+    Yh[..., 1, 4] = -_tmp27 - _tmp34 - _tmp36
+    Yh[..., 1, 5] = 0.0
+    Yh[..., 1, 6] = -_tmp28 - _tmp34*l2 - _tmp36*l2
+    Yh[..., 1, 7] = -_tmp37
+    Yh[..., 1, 8] = 0.0
+    Yh[..., 1, 9] = 0.0
+    Yh[..., 1, 10] = 0.0
+    Yh[..., 1, 11] = 0.0
+    Yh[..., 1, 12] = -dq2
+    Yh[..., 1, 13] = -numpy.where(numpy.greater(dq2, 0.0), 1.0, numpy.where(numpy.less(dq2, 0.0), (-1.0), 0.0*dq2))
+    Yh[..., 1, 14] = (-1.0)
+    Yh[..., 1, 15] = 0.0
+    Yh[..., 1, 16] = 0.0
+    Yh[..., 1, 17] = 0.0
+    Yh[..., 2, 0] = 0.0
+    Yh[..., 2, 1] = 0.0
+    Yh[..., 2, 2] = 0.0
+    Yh[..., 2, 3] = 0.0
+    Yh[..., 2, 4] = 0.0
+    Yh[..., 2, 5] = 0.0
+    Yh[..., 2, 6] = 0.0
+    Yh[..., 2, 7] = -_tmp32*_tmp38 - _tmp37 - 2.0*_tmp38*dq1*dq2 - _tmp38*dq2**2 - _tmp39*dq1 - _tmp39*dq2
+    Yh[..., 2, 8] = 0.0
+    Yh[..., 2, 9] = 0.0
+    Yh[..., 2, 10] = 0.0
+    Yh[..., 2, 11] = 0.0
+    Yh[..., 2, 12] = 0.0
+    Yh[..., 2, 13] = 0.0
+    Yh[..., 2, 14] = 0.0
+    Yh[..., 2, 15] = -dq3
+    Yh[..., 2, 16] = -numpy.where(numpy.greater(dq3, 0.0), 1.0, numpy.where(numpy.less(dq3, 0.0), (-1.0), 0.0*dq3))
+    Yh[..., 2, 17] = (-1.0)
+    return Yp, Yh
+
+
+def base_torque_regressor(q, dq, ddq, *, params=None):
+    """The base-parameter columns of the torque regressor: Y theta = Yb theta_b (15 base parameters).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        ddq (..., 3): joint accelerations (rad/s^2)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        Yb (..., 3, 15): base torque regressor
+    """
+    q = _as_input(q, (3,), 'base_torque_regressor', 'q')
+    dq = _as_input(dq, (3,), 'base_torque_regressor', 'dq')
+    ddq = _as_input(ddq, (3,), 'base_torque_regressor', 'ddq')
+    params = _as_params(params, 'base_torque_regressor')
+    batch = _batch_shape('base_torque_regressor', ('q', q, 1), ('dq', dq, 1), ('ddq', ddq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    ddq1 = ddq[..., 0]
+    ddq2 = ddq[..., 1]
+    ddq3 = ddq[..., 2]
+    _tmp0 = numpy.cos(q1)
+    _tmp1 = numpy.sin(q2)
+    _tmp2 = numpy.cos(q2)
+    _tmp3 = numpy.sin(q1)
+    _tmp4 = numpy.sin(q3)
+    _tmp5 = numpy.cos(q3)
+    _tmp6 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp7 = _tmp6*g0
+    _tmp8 = dq2**2
+    _tmp9 = _tmp8*l1
+    _tmp10 = _tmp2*ddq1*l1
+    _tmp11 = _tmp1*l1
+    _tmp12 = 2.0*dq1
+    _tmp13 = _tmp12*dq2
+    _tmp14 = ddq1 + ddq2
+    _tmp15 = dq3**2
+    _tmp16 = _tmp1*_tmp5 + _tmp2*_tmp4
+    _tmp17 = _tmp16*l1
+    _tmp18 = _tmp4*l2
+    _tmp19 = _tmp15*_tmp18
+    _tmp20 = _tmp12*dq3
+    _tmp21 = _tmp18*_tmp20
+    _tmp22 = 2.0*dq2*dq3
+    _tmp23 = _tmp18*_tmp22
+    _tmp24 = _tmp14 + ddq3
+    _tmp25 = dq1**2
+    _tmp26 = _tmp5*l2
+    _tmp27 = _tmp26*ddq1
+    _tmp28 = _tmp26*ddq2
+    _tmp29 = -_tmp1*_tmp4 + _tmp2*_tmp5
+    _tmp30 = _tmp0*_tmp29 - _tmp16*_tmp3
+    _tmp31 = _tmp17*_tmp25 + _tmp29*ddq1*l1 + _tmp30*g0
+    _tmp32 = _tmp29*ddq1*l1 + _tmp5*ddq1*l2 + _tmp5*ddq2*l2
+    _tmp33 = _tmp27 + _tmp28
+    Yb = numpy.empty(batch + (3, 15))
+    Yb[..., 0, 0] = _tmp0*g0
+    Yb[..., 0, 1] = ddq1
+    Yb[..., 0, 2] = -_tmp1*_tmp9 + 2.0*_tmp10 - _tmp11*_tmp13 + _tmp2*ddq2*l1 + _tmp7
+    Yb[..., 0, 3] = _tmp14
+    Yb[..., 0, 4] = -_tmp13*_tmp17 - _tmp15*_tmp17 - _tmp16*_tmp9 - _tmp17*_tmp20 - _tmp17*_tmp22 - _tmp19 - _tmp21 - _tmp23 + _tmp29*ddq2*l1 + _tmp29*ddq3*l1 + _tmp30*g0 + 2.0*_tmp32 + _tmp5*ddq3*l2
+    Yb[..., 0, 5] = _tmp24
+    Yb[..., 0, 6] = dq1
+    Yb[..., 0, 7] = numpy.where(numpy.greater(dq1, 0.0), 1.0, numpy.where(numpy.less(dq1, 0.0), (-1.0), 0.0*dq1))
+    Yb[..., 0, 8] = 1.0
+    Yb[..., 0, 9] = 0.0
+    Yb[..., 0, 10] = 0.0
+    Yb[..., 0, 11] = 0.0
+    Yb[..., 0, 12] = 0.0
+    Yb[..., 0, 13] = 0.0
+    Yb[..., 0, 14] = 0.0
+    Yb[..., 1, 0] = 0.0
+    Yb[..., 1, 1] = 0.0
+    Yb[..., 1, 2] = _tmp10 + _tmp11*_tmp25 + _tmp7
+    Yb[..., 1, 3] = _tmp14
+    Yb[..., 1, 4] = -_tmp19 - _tmp21 - _tmp23 + _tmp26*ddq3 + _tmp31 + 2.0*_tmp33
+    Yb[..., 1, 5] = _tmp24
+    Yb[..., 1, 6] = 0.0
+    Yb[..., 1, 7] = 0.0
+    Yb[..., 1, 8] = 0.0
+    Yb[..., 1, 9] = dq2
+    Yb[..., 1, 10] = numpy.where(numpy.greater(dq2, 0.0), 1.0, numpy.where(numpy.less(dq2, 0.0), (-1.0), 0.0*dq2))
+    Yb[..., 1, 11] = 1.0
+    Yb[..., 1, 12] = 0.0
+    Yb[..., 1, 13] = 0.0
+    Yb[..., 1, 14] = 0.0
+    Yb[..., 2, 0] = 0.0
+    Yb[..., 2, 1] = 0.0
+    Yb[..., 2, 2] = 0.0
+    Yb[..., 2, 3] = 0.0
+    Yb[..., 2, 4] = _tmp13*_tmp18 + _tmp18*_tmp25 + _tmp18*_tmp8 + _tmp27 + _tmp28 + _tmp31
+    Yb[..., 2, 5] = _tmp24
+    Yb[..., 2, 6] = 0.0
+    Yb[..., 2, 7] = 0.0
+    Yb[..., 2, 8] = 0.0
+    Yb[..., 2, 9] = 0.0
+    Yb[..., 2, 10] = 0.0
+    Yb[..., 2, 11] = 0.0
+    Yb[..., 2, 12] = dq3
+    Yb[..., 2, 13] = numpy.where(numpy.greater(dq3, 0.0), 1.0, numpy.where(numpy.less(dq3, 0.0), (-1.0), 0.0*dq3))
+    Yb[..., 2, 14] = 1.0
+    return Yb
+
+
+def base_momentum_regressor(q, dq, *, params=None):
+    """The base-parameter columns of the momentum regressors: Yp theta = Ypb theta_b, Yh theta = Yhb theta_b.
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns a tuple:
+        Ypb (..., 3, 15): momentum regressor, M dq = Yp theta (units of p per unit of theta)
+        Yhb (..., 3, 15): C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta)
+    """
+    q = _as_input(q, (3,), 'base_momentum_regressor', 'q')
+    dq = _as_input(dq, (3,), 'base_momentum_regressor', 'dq')
+    params = _as_params(params, 'base_momentum_regressor')
+    batch = _batch_shape('base_momentum_regressor', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    g0 = params.gravity
+    q1 = q[..., 0]
+    q2 = q[..., 1]
+    q3 = q[..., 2]
+    dq1 = dq[..., 0]
+    dq2 = dq[..., 1]
+    dq3 = dq[..., 2]
+    _tmp0 = numpy.cos(q2)
+    _tmp1 = numpy.sin(q3)
+    _tmp2 = numpy.cos(q3)
+    _tmp3 = numpy.sin(q2)
+    _tmp4 = numpy.cos(q1)
+    _tmp5 = numpy.sin(q1)
+    _tmp6 = dq2*l1
+    _tmp7 = dq1*l1
+    _tmp8 = _tmp0*_tmp7
+    _tmp9 = dq1 + dq2
+    _tmp10 = _tmp0*_tmp2 - _tmp1*_tmp3
+    _tmp11 = _tmp10*l1
+    _tmp12 = _tmp11*dq1
+    _tmp13 = _tmp2*l2
+    _tmp14 = _tmp13*dq1
+    _tmp15 = _tmp13*dq2
+    _tmp16 = _tmp14 + _tmp15
+    _tmp17 = _tmp13*dq3 + 2.0*_tmp16
+    _tmp18 = _tmp9 + dq3
+    _tmp19 = _tmp0*_tmp4 - _tmp3*_tmp5
+    _tmp20 = _tmp19*g0
+    _tmp21 = _tmp0*_tmp1 + _tmp2*_tmp3
+    _tmp22 = _tmp10*_tmp4 - _tmp21*_tmp5
+    _tmp23 = _tmp22*g0
+    _tmp24 = dq1**2
+    _tmp25 = _tmp24*l1
+    _tmp26 = _tmp6*dq1
+    _tmp27 = _tmp21*_tmp25 + _tmp21*_tmp26 + _tmp21*_tmp7*dq3 + _tmp23
+    _tmp28 = _tmp1*l2
+    _tmp29 = _tmp28*dq3
+    Ypb = numpy.empty(batch + (3, 15))
+    Ypb[..., 0, 0] = 0.0
+    Ypb[..., 0, 1] = dq1
+    Ypb[..., 0, 2] = _tmp0*_tmp6 + 2.0*_tmp8
+    Ypb[..., 0, 3] = _tmp9
+    Ypb[..., 0, 4] = _tmp10*_tmp6 + _tmp11*dq3 + 2.0*_tmp12 + _tmp17
+    Ypb[..., 0, 5] = _tmp18
+    Ypb[..., 0, 6] = 0.0
+    Ypb[..., 0, 7] = 0.0
+    Ypb[..., 0, 8] = 0.0
+    Ypb[..., 0, 9] = 0.0
+    Ypb[..., 0, 10] = 0.0
+    Ypb[..., 0, 11] = 0.0
+    Ypb[..., 0, 12] = 0.0
+    Ypb[..., 0, 13] = 0.0
+    Ypb[..., 0, 14] = 0.0
+    Ypb[..., 1, 0] = 0.0
+    Ypb[..., 1, 1] = 0.0
+    Ypb[..., 1, 2] = _tmp8
+    Ypb[..., 1, 3] = _tmp9
+    Ypb[..., 1, 4] = _tmp12 + _tmp17
+    Ypb[..., 1, 5] = _tmp18
+    Ypb[..., 1, 6] = 0.0
+    Ypb[..., 1, 7] = 0.0
+    Ypb[..., 1, 8] = 0.0
+    Ypb[..., 1, 9] = 0.0
+    Ypb[..., 1, 10] = 0.0
+    Ypb[..., 1, 11] = 0.0
+    Ypb[..., 1, 12] = 0.0
+    Ypb[..., 1, 13] = 0.0
+    Ypb[..., 1, 14] = 0.0
+    Ypb[..., 2, 0] = 0.0
+    Ypb[..., 2, 1] = 0.0
+    Ypb[..., 2, 2] = 0.0
+    Ypb[..., 2, 3] = 0.0
+    Ypb[..., 2, 4] = _tmp12 + _tmp14 + _tmp15
+    Ypb[..., 2, 5] = _tmp18
+    Ypb[..., 2, 6] = 0.0
+    Ypb[..., 2, 7] = 0.0
+    Ypb[..., 2, 8] = 0.0
+    Ypb[..., 2, 9] = 0.0
+    Ypb[..., 2, 10] = 0.0
+    Ypb[..., 2, 11] = 0.0
+    Ypb[..., 2, 12] = 0.0
+    Ypb[..., 2, 13] = 0.0
+    Ypb[..., 2, 14] = 0.0
+    Yhb = numpy.empty(batch + (3, 15))
+    Yhb[..., 0, 0] = -_tmp4*g0
+    Yhb[..., 0, 1] = 0.0
+    Yhb[..., 0, 2] = -_tmp20
+    Yhb[..., 0, 3] = 0.0
+    Yhb[..., 0, 4] = -_tmp23
+    Yhb[..., 0, 5] = 0.0
+    Yhb[..., 0, 6] = -dq1
+    Yhb[..., 0, 7] = -numpy.where(numpy.greater(dq1, 0.0), 1.0, numpy.where(numpy.less(dq1, 0.0), (-1.0), 0.0*dq1))
+    Yhb[..., 0, 8] = (-1.0)
+    Yhb[..., 0, 9] = 0.0
+    Yhb[..., 0, 10] = 0.0
+    Yhb[..., 0, 11] = 0.0
+    Yhb[..., 0, 12] = 0.0
+    Yhb[..., 0, 13] = 0.0
+    Yhb[..., 0, 14] = 0.0
+    Yhb[..., 1, 0] = 0.0
+    Yhb[..., 1, 1] = 0.0
+    Yhb[..., 1, 2] = -_tmp20 - _tmp25*_tmp3 - _tmp26*_tmp3
+    Yhb[..., 1, 3] = 0.0
+    Yhb[..., 1, 4] = -_tmp27
+    Yhb[..., 1, 5] = 0.0
+    Yhb[..., 1, 6] = 0.0
+    Yhb[..., 1, 7] = 0.0
+    Yhb[..., 1, 8] = 0.0
+    Yhb[..., 1, 9] = -dq2
+    Yhb[..., 1, 10] = -numpy.where(numpy.greater(dq2, 0.0), 1.0, numpy.where(numpy.less(dq2, 0.0), (-1.0), 0.0*dq2))
+    Yhb[..., 1, 11] = (-1.0)
+    Yhb[..., 1, 12] = 0.0
+    Yhb[..., 1, 13] = 0.0
+    Yhb[..., 1, 14] = 0.0
+    Yhb[..., 2, 0] = 0.0
+    Yhb[..., 2, 1] = 0.0
+    Yhb[..., 2, 2] = 0.0
+    Yhb[..., 2, 3] = 0.0
+    Yhb[..., 2, 4] = -_tmp24*_tmp28 - _tmp27 - 2.0*_tmp28*dq1*dq2 - _tmp28*dq2**2 - _tmp29*dq1 - _tmp29*dq2
+    Yhb[..., 2, 5] = 0.0
+    Yhb[..., 2, 6] = 0.0
+    Yhb[..., 2, 7] = 0.0
+    Yhb[..., 2, 8] = 0.0
+    Yhb[..., 2, 9] = 0.0
+    Yhb[..., 2, 10] = 0.0
+    Yhb[..., 2, 11] = 0.0
+    Yhb[..., 2, 12] = -dq3
+    Yhb[..., 2, 13] = -numpy.where(numpy.greater(dq3, 0.0), 1.0, numpy.where(numpy.less(dq3, 0.0), (-1.0), 0.0*dq3))
+    Yhb[..., 2, 14] = (-1.0)
+    return Ypb, Yhb
+
+
+def base_parameters(theta, *, params=None):
+    """Base parameters theta_b = K theta, the identifiable combinations (K exact in the geometry).
+
+    Inputs (a leading batch shape ... broadcasts):
+        theta (..., 18): dynamic parameters theta (docs/identification.md)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        theta_b (..., 15): base parameters
+    """
+    theta = _as_input(theta, (18,), 'base_parameters', 'theta')
+    params = _as_params(params, 'base_parameters')
+    batch = _batch_shape('base_parameters', ('theta', theta, 1), *_params_batch(params))
+    l1 = params.length[..., 0]
+    l2 = params.length[..., 1]
+    theta_mx1 = theta[..., 1]
+    theta_zz1 = theta[..., 2]
+    theta_m2 = theta[..., 3]
+    theta_mx2 = theta[..., 4]
+    theta_zz2 = theta[..., 5]
+    theta_m3 = theta[..., 6]
+    theta_mx3 = theta[..., 7]
+    theta_zz3 = theta[..., 8]
+    theta_fv1 = theta[..., 9]
+    theta_fc1 = theta[..., 10]
+    theta_fo1 = theta[..., 11]
+    theta_fv2 = theta[..., 12]
+    theta_fc2 = theta[..., 13]
+    theta_fo2 = theta[..., 14]
+    theta_fv3 = theta[..., 15]
+    theta_fc3 = theta[..., 16]
+    theta_fo3 = theta[..., 17]
+    _tmp0 = l1**2
+    theta_b = numpy.empty(batch + (15,))
+    theta_b[..., 0] = l1*theta_m2 + l1*theta_m3 + theta_mx1
+    theta_b[..., 1] = _tmp0*theta_m2 + _tmp0*theta_m3 + theta_zz1
+    theta_b[..., 2] = l2*theta_m3 + theta_mx2
+    theta_b[..., 3] = l2**2*theta_m3 + theta_zz2
+    theta_b[..., 4] = theta_mx3
+    theta_b[..., 5] = theta_zz3
+    theta_b[..., 6] = theta_fv1
+    theta_b[..., 7] = theta_fc1
+    theta_b[..., 8] = theta_fo1
+    theta_b[..., 9] = theta_fv2
+    theta_b[..., 10] = theta_fc2
+    theta_b[..., 11] = theta_fo2
+    theta_b[..., 12] = theta_fv3
+    theta_b[..., 13] = theta_fc3
+    theta_b[..., 14] = theta_fo3
+    return theta_b
+
+
 def observer_init(q, dq, *, params=None):
     """Start the momentum observer: sigma = p(q, dq), tau_hat = 0.
 

@@ -163,6 +163,11 @@ void arm3_complete_control_report(const arm3_real q[3], const arm3_real dq[3], c
 void arm3_operational_space_control(const arm3_real q[3], const arm3_real dq[3], const arm3_real x_d[2], const arm3_real K[4], const arm3_real D[4], const arm3_real b[3], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_joint_pd_nullspace_damping(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
 void arm3_joint_pd_nullspace_damping_static(const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_real D_null[9], arm3_real lam, const arm3_params *p, arm3_real tau[3]);
+void arm3_torque_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Y[54]);
+void arm3_momentum_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Yp[54], arm3_real Yh[54]);
+void arm3_base_torque_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Yb[45]);
+void arm3_base_momentum_regressor(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Ypb[45], arm3_real Yhb[45]);
+void arm3_base_parameters(const arm3_real theta[18], const arm3_params *p, arm3_real theta_b[15]);
 void arm3_observer_init(const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step(const arm3_real q[3], const arm3_real dq[3], const arm3_real tau[3], const arm3_real K_I[9], arm3_real dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_batch(size_t count, const arm3_real *q, const arm3_params *p, arm3_real *pose);
@@ -198,6 +203,11 @@ void arm3_complete_control_report_batch(size_t count, const arm3_real *q, const 
 void arm3_operational_space_control_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *x_d, const arm3_real *K, const arm3_real *D, const arm3_real *b, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_joint_pd_nullspace_damping_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
 void arm3_joint_pd_nullspace_damping_static_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *q_d, const arm3_real *K_p, const arm3_real *K_d, const arm3_real *D_null, const arm3_real *lam, const arm3_params *p, arm3_real *tau);
+void arm3_torque_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *ddq, const arm3_params *p, arm3_real *Y);
+void arm3_momentum_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Yp, arm3_real *Yh);
+void arm3_base_torque_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *ddq, const arm3_params *p, arm3_real *Yb);
+void arm3_base_momentum_regressor_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_real *Ypb, arm3_real *Yhb);
+void arm3_base_parameters_batch(size_t count, const arm3_real *theta, const arm3_params *p, arm3_real *theta_b);
 void arm3_observer_init_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_params *p, arm3_observer_state *s);
 void arm3_observer_step_batch(size_t count, const arm3_real *q, const arm3_real *dq, const arm3_real *tau, const arm3_real *K_I, const arm3_real *dt, const arm3_params *p, arm3_observer_state *s);
 void arm3_fk_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real pose[3]);
@@ -211,6 +221,10 @@ void arm3_gravity_torque_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], 
 void arm3_mass_coriolis_gravity_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real M[9], arm3_real c[3], arm3_real g[3]);
 void arm3_momentum_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real momentum[3]);
 void arm3_model_terms_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real pose[3], arm3_real J[9], arm3_real M[9], arm3_real c[3], arm3_real g[3]);
+void arm3_torque_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Y[54]);
+void arm3_momentum_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Yp[54], arm3_real Yh[54]);
+void arm3_base_torque_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real ddq[3], const arm3_params *p, arm3_real Yb[45]);
+void arm3_base_momentum_regressor_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_params *p, arm3_real Ypb[45], arm3_real Yhb[45]);
 void arm3_gravity_compensation_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_params *p, arm3_real tau[3]);
 void arm3_joint_pd_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
 void arm3_joint_pd_uncompensated_sc(const arm3_real sin_q[3], const arm3_real cos_q[3], const arm3_real q[3], const arm3_real dq[3], const arm3_real q_d[3], const arm3_real K_p[9], const arm3_real K_d[9], const arm3_params *p, arm3_real tau[3]);
@@ -801,6 +815,70 @@ class Library:
         self._call(self.lib.arm3_joint_pd_nullspace_damping_static_batch, batch, (q, dq, q_d, K_p, K_d, D_null, lam), params, (tau,), False)
         return tau
 
+    def torque_regressor(self, q, dq, ddq, *, params=None):
+        """Joint-torque regressor: tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta (theta: docs/identification.md). One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'torque_regressor', 'q')
+        dq = _as_input(dq, (3,), 'torque_regressor', 'dq')
+        ddq = _as_input(ddq, (3,), 'torque_regressor', 'ddq')
+        params = _as_params(params, 'torque_regressor')
+        batch = _batch_shape('torque_regressor', ('q', q, 1), ('dq', dq, 1), ('ddq', ddq, 1), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        ddq = self._contiguous(ddq, batch, (3,))
+        Y = numpy.empty(batch + (3, 18), dtype=self.dtype)
+        self._call(self.lib.arm3_torque_regressor_batch, batch, (q, dq, ddq), params, (Y,), False)
+        return Y
+
+    def momentum_regressor(self, q, dq, *, params=None):
+        """Momentum regressors (ddq-free): M dq = Yp theta and C^T dq - g - tau_friction = Yh theta, so tau = d/dt (Yp theta) - Yh theta (the observer's form). One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'momentum_regressor', 'q')
+        dq = _as_input(dq, (3,), 'momentum_regressor', 'dq')
+        params = _as_params(params, 'momentum_regressor')
+        batch = _batch_shape('momentum_regressor', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        Yp = numpy.empty(batch + (3, 18), dtype=self.dtype)
+        Yh = numpy.empty(batch + (3, 18), dtype=self.dtype)
+        self._call(self.lib.arm3_momentum_regressor_batch, batch, (q, dq), params, (Yp, Yh), False)
+        return Yp, Yh
+
+    def base_torque_regressor(self, q, dq, ddq, *, params=None):
+        """The base-parameter columns of the torque regressor: Y theta = Yb theta_b (15 base parameters). One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'base_torque_regressor', 'q')
+        dq = _as_input(dq, (3,), 'base_torque_regressor', 'dq')
+        ddq = _as_input(ddq, (3,), 'base_torque_regressor', 'ddq')
+        params = _as_params(params, 'base_torque_regressor')
+        batch = _batch_shape('base_torque_regressor', ('q', q, 1), ('dq', dq, 1), ('ddq', ddq, 1), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        ddq = self._contiguous(ddq, batch, (3,))
+        Yb = numpy.empty(batch + (3, 15), dtype=self.dtype)
+        self._call(self.lib.arm3_base_torque_regressor_batch, batch, (q, dq, ddq), params, (Yb,), False)
+        return Yb
+
+    def base_momentum_regressor(self, q, dq, *, params=None):
+        """The base-parameter columns of the momentum regressors: Yp theta = Ypb theta_b, Yh theta = Yhb theta_b. One C call per batch (per state with batched params); see arm3.py."""
+        q = _as_input(q, (3,), 'base_momentum_regressor', 'q')
+        dq = _as_input(dq, (3,), 'base_momentum_regressor', 'dq')
+        params = _as_params(params, 'base_momentum_regressor')
+        batch = _batch_shape('base_momentum_regressor', ('q', q, 1), ('dq', dq, 1), *_params_batch(params))
+        q = self._contiguous(q, batch, (3,))
+        dq = self._contiguous(dq, batch, (3,))
+        Ypb = numpy.empty(batch + (3, 15), dtype=self.dtype)
+        Yhb = numpy.empty(batch + (3, 15), dtype=self.dtype)
+        self._call(self.lib.arm3_base_momentum_regressor_batch, batch, (q, dq), params, (Ypb, Yhb), False)
+        return Ypb, Yhb
+
+    def base_parameters(self, theta, *, params=None):
+        """Base parameters theta_b = K theta, the identifiable combinations (K exact in the geometry). One C call per batch (per state with batched params); see arm3.py."""
+        theta = _as_input(theta, (18,), 'base_parameters', 'theta')
+        params = _as_params(params, 'base_parameters')
+        batch = _batch_shape('base_parameters', ('theta', theta, 1), *_params_batch(params))
+        theta = self._contiguous(theta, batch, (18,))
+        theta_b = numpy.empty(batch + (15,), dtype=self.dtype)
+        self._call(self.lib.arm3_base_parameters_batch, batch, (theta,), params, (theta_b,), False)
+        return theta_b
+
     def observer_init(self, q, dq, *, params=None):
         """Start the momentum observer: sigma = p(q, dq), tau_hat = 0. One C call per batch (per state with batched params); see arm3.py."""
         q = _as_input(q, (3,), 'observer_init', 'q')
@@ -1354,6 +1432,74 @@ def joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam=0.001, *
     Regularised by lam (default 0.001): inverts Jt Jt^T + lam^2 I, its determinant a sum of non-negative terms >= lam^4; finite for lam > 0, exact for lam = 0 away from singularities.
     """
     return _default().joint_pd_nullspace_damping_static(q, dq, q_d, K_p, K_d, D_null, lam, params=params)
+
+
+def torque_regressor(q, dq, ddq, *, params=None):
+    """Joint-torque regressor: tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta (theta: docs/identification.md).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        ddq (..., 3): joint accelerations (rad/s^2)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        Y (..., 3, 18): torque regressor (units of tau per unit of theta)
+    """
+    return _default().torque_regressor(q, dq, ddq, params=params)
+
+
+def momentum_regressor(q, dq, *, params=None):
+    """Momentum regressors (ddq-free): M dq = Yp theta and C^T dq - g - tau_friction = Yh theta, so tau = d/dt (Yp theta) - Yh theta (the observer's form).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns a tuple:
+        Yp (..., 3, 18): momentum regressor, M dq = Yp theta (units of p per unit of theta)
+        Yh (..., 3, 18): C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta)
+    """
+    return _default().momentum_regressor(q, dq, params=params)
+
+
+def base_torque_regressor(q, dq, ddq, *, params=None):
+    """The base-parameter columns of the torque regressor: Y theta = Yb theta_b (15 base parameters).
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        ddq (..., 3): joint accelerations (rad/s^2)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        Yb (..., 3, 15): base torque regressor
+    """
+    return _default().base_torque_regressor(q, dq, ddq, params=params)
+
+
+def base_momentum_regressor(q, dq, *, params=None):
+    """The base-parameter columns of the momentum regressors: Yp theta = Ypb theta_b, Yh theta = Yhb theta_b.
+
+    Inputs (a leading batch shape ... broadcasts):
+        q (..., 3): joint angles (rad)
+        dq (..., 3): joint velocities (rad/s)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns a tuple:
+        Ypb (..., 3, 15): momentum regressor, M dq = Yp theta (units of p per unit of theta)
+        Yhb (..., 3, 15): C^T dq - g - tau_friction = Yh theta (units of tau per unit of theta)
+    """
+    return _default().base_momentum_regressor(q, dq, params=params)
+
+
+def base_parameters(theta, *, params=None):
+    """Base parameters theta_b = K theta, the identifiable combinations (K exact in the geometry).
+
+    Inputs (a leading batch shape ... broadcasts):
+        theta (..., 18): dynamic parameters theta (docs/identification.md)
+        params: a Params (default: the robot file's values); its fields broadcast like the inputs
+    Returns:
+        theta_b (..., 15): base parameters
+    """
+    return _default().base_parameters(theta, params=params)
 
 
 def observer_init(q, dq, *, params=None):

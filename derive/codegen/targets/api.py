@@ -133,6 +133,40 @@ def cdef(module: ModuleSpec, c_context: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _fraction_text(value) -> str:
+    return str(value)  # Fraction / Rational: "3", "-1/9"
+
+
+def identification(module: ModuleSpec) -> dict | None:
+    """theta's layout, the robot file's theta and the base parameters (docs/identification.md)."""
+    ident = module.identification
+    if ident is None:
+        return None
+    base = ident.base
+    names = ident.names
+    return {
+        "parameters": [
+            {"name": nm, "unit": u, "meaning": mean, "value": _fraction_text(v)}
+            for nm, u, mean, v in zip(names, ident.units, ident.meanings, ident.values)
+        ],
+        "torque": "tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta",
+        "base": {
+            "count": base.count,
+            "names": list(base.names),
+            "pivots": [names[j] for j in base.pivots],
+            "expressions": [
+                " + ".join(
+                    f"{base.k[b, j]}*{names[j]}" if base.k[b, j] != 1 else names[j]
+                    for j in range(len(names))
+                    if base.k[b, j] != 0
+                )
+                for b in range(base.count)
+            ],
+            "K": [[_fraction_text(v) for v in row] for row in base.k_exact],
+        },
+    }
+
+
 def manifest(module: ModuleSpec, c_context: dict) -> dict:
     sincos = {fn.name for fn, _ in sincos_functions(module)}
     prototypes = {f["name"]: f["prototype"] for f in c_context["functions"]}
@@ -167,6 +201,7 @@ def manifest(module: ModuleSpec, c_context: dict) -> dict:
         "param_count": len(module.params),
         "observer_state": observer_state(module),
         "controllers": controllers(module),
+        "identification": identification(module),
         "functions": [_function(module, fn, sincos, prototypes) for fn in module.functions],
         "cdef": cdef(module, c_context),
     }
