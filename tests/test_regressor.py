@@ -26,7 +26,7 @@ ROBOTS = {
     "arm4": lambda: arm(ARM4),
     "arm5": lambda: NumericArm(parse_robot(FIVE_LINKS, "<arm5>")),
 }
-STATES = {"arm3": 200, "arm4": 200, "arm5": 50}
+STATES = {"arm3": 200, "arm4": 200, "arm5": 200}
 
 
 def _theta(a: NumericArm, seed: int) -> np.ndarray:
