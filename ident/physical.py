@@ -36,6 +36,8 @@ from fractions import Fraction
 import numpy as np
 from scipy import linalg, optimize
 
+from derive.regressor import parameter_vector
+
 from .fit import FitError, Identification
 
 MIN_VALUE = 2e-9  # kg and kg m^2: above the robot file's smallest non-zero magnitude, 1e-9 (docs/input_rules.md)
@@ -44,13 +46,9 @@ BASE_TOLERANCE = 1e-9  # |K theta_written - theta_b| <= 1e-9 max(|theta_b|, scal
 
 
 def prior_theta(robot) -> np.ndarray:
-    """theta of a robot file (floats): m, mx = m r, zz = I + m r^2 per link, then fv = damping, fc = fo = 0."""
-    rigid, friction = [], []
-    for link in robot.links:
-        m, r, inertia = (Fraction(str(v)) for v in (link.mass, link.com, link.inertia))
-        rigid += [m, m * r, inertia + m * r * r]
-        friction += [Fraction(str(link.damping)), Fraction(0), Fraction(0)]
-    return np.array([float(x) for x in rigid + friction])
+    """theta of a robot file in floats (derive.regressor.parameter_vector: m, m r, I + m r^2 per link, then
+    fv = damping, fc = fo = 0)."""
+    return np.array([float(x) for x in parameter_vector(robot)])
 
 
 def kind_scales(robot) -> np.ndarray:
