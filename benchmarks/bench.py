@@ -677,9 +677,13 @@ def main(argv=None) -> int:
         if r["status"] != "ok":
             print(f"FAIL {r['id']}: {r['status'].splitlines()[0]}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(
-        json.dumps({"machine": info, "skipped": skipped, "rows": rows}, indent=1) + "\n", encoding="utf-8"
-    )
+    sys.path.insert(0, str(ROOT))
+    from armgen.output import atomic_file  # noqa: E402  (a failed write leaves the previous results as they were)
+
+    with atomic_file(args.out) as tmp:
+        tmp.write_text(
+            json.dumps({"machine": info, "skipped": skipped, "rows": rows}, indent=1) + "\n", encoding="utf-8"
+        )
     print(f"wrote {args.out.relative_to(ROOT) if args.out.is_relative_to(ROOT) else args.out}")
     return 1 if failed else 0
 

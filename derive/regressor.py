@@ -29,6 +29,7 @@ from sympy.polys.matrices import DomainMatrix
 from .robot import Robot
 from .symbols import RobotSymbols
 
+TORQUE_MODEL = "tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta"
 RIGID = ("m", "mx", "zz")
 FRICTION = ("fv", "fc", "fo")
 UNITS = {"m": "kg", "mx": "kg m", "zz": "kg m^2", "fv": "N m s/rad", "fc": "N m", "fo": "N m"}
@@ -212,11 +213,10 @@ def base_parameters(reg: Regressors, q, dq, p: RobotSymbols, values: dict) -> Ba
     """The identifiable combinations theta_b = K theta of one robot (module doc)."""
     n = p.n
     order = _column_order(n)
-    numeric_pivots, _ = _rref(_coefficient_matrix(reg.torque, q, dq, reg.ddq, values), order)
+    numeric = _rref(_coefficient_matrix(reg.torque, q, dq, reg.ddq, values), order)
     pivots, reduced = _rref(_coefficient_matrix(reg.torque, q, dq, reg.ddq, None), order)
-    if sorted(pivots) != sorted(numeric_pivots):
-        # This robot's values are special (e.g. g0 = 0): its own exact K, in numbers.
-        pivots, reduced = _rref(_coefficient_matrix(reg.torque, q, dq, reg.ddq, values), order)
+    if sorted(pivots) != sorted(numeric[0]):
+        pivots, reduced = numeric  # this robot's values are special (e.g. g0 = 0): its own exact K, in numbers
     pos = {col: a for a, col in enumerate(order)}
     kept = sorted(pivots)
     names = parameter_names(n)
@@ -235,8 +235,7 @@ def base_parameters(reg: Regressors, q, dq, p: RobotSymbols, values: dict) -> Ba
     return BaseParameters(tuple(kept), base_names, k, k_exact)
 
 
-def base_expression_text(base: BaseParameters, b: int) -> str:
-    """theta_b[b] as text in theta's names and the geometry symbols, e.g. 'zz1 + l1**2*m2 + ...'."""
-    names = parameter_names(len(base.k_exact[0]) // 6)
-    syms = sp.symbols(names)
-    return str(sum((base.k[b, j] * syms[j] for j in range(base.k.cols)), sp.Integer(0)))
+def base_expression_text(base: BaseParameters, names: tuple[str, ...], b: int) -> str:
+    """theta_b[b] as text in theta's order, e.g. 'zz1 + l1**2*m2 + l1**2*m3' (lengths as symbols)."""
+    k = base.k
+    return " + ".join(names[j] if k[b, j] == 1 else f"{k[b, j]}*{names[j]}" for j in range(len(names)) if k[b, j] != 0)

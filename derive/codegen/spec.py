@@ -611,7 +611,7 @@ def _add_regressors(add, model: Model, ident: Identification, q: Arg, dq: Arg) -
             ),
         ]
 
-    torque_doc = "tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta"
+    torque_doc = regressor.TORQUE_MODEL
     add(
         "torque_regressor",
         f"Joint-torque regressor: {torque_doc} (theta: docs/identification.md).",

@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import re
 
+from ... import regressor
 from ..sincos_inputs import SUFFIX, sincos_functions
 from ..spec import Arg, FunctionSpec, ModuleSpec
 
@@ -133,10 +134,6 @@ def cdef(module: ModuleSpec, c_context: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _fraction_text(value) -> str:
-    return str(value)  # Fraction / Rational: "3", "-1/9"
-
-
 def identification(module: ModuleSpec) -> dict | None:
     """theta's layout, the robot file's theta and the base parameters (docs/identification.md)."""
     ident = module.identification
@@ -146,23 +143,16 @@ def identification(module: ModuleSpec) -> dict | None:
     names = ident.names
     return {
         "parameters": [
-            {"name": nm, "unit": u, "meaning": mean, "value": _fraction_text(v)}
+            {"name": nm, "unit": u, "meaning": mean, "value": str(v)}
             for nm, u, mean, v in zip(names, ident.units, ident.meanings, ident.values)
         ],
-        "torque": "tau = M ddq + C dq + g + fv dq + fc sign(dq) + fo = Y theta",
+        "torque": regressor.TORQUE_MODEL,
         "base": {
             "count": base.count,
             "names": list(base.names),
             "pivots": [names[j] for j in base.pivots],
-            "expressions": [
-                " + ".join(
-                    f"{base.k[b, j]}*{names[j]}" if base.k[b, j] != 1 else names[j]
-                    for j in range(len(names))
-                    if base.k[b, j] != 0
-                )
-                for b in range(base.count)
-            ],
-            "K": [[_fraction_text(v) for v in row] for row in base.k_exact],
+            "expressions": [regressor.base_expression_text(base, names, b) for b in range(base.count)],
+            "K": [[str(v) for v in row] for row in base.k_exact],  # exact fractions: "3", "-1/9"
         },
     }
 
