@@ -14,6 +14,10 @@ Rows (bench/README.md says what each measures and how to read it):
   mujoco.rollout of the same arm's MJCF (tests/mujoco_oracle.py), RK4 and Euler.
 - Derivation: python -m derive's stages for 3, 4, 5 links against sympy.physics.mechanics.LagrangesMethod
   (benchmarks/derive_benchmark.py --lagrange), a fresh interpreter per run.
+- Spatial (issue 14), per state: the Panda's and the UR5's generated C (python -m derive from their URDFs)
+  against Pinocchio C++ header-only, rnea / crba / aba / frame Jacobian / Coriolis matrix / gravity, and
+  the generated Python (numpy module, cffi bindings) over a batch against a loop over Pinocchio's Python
+  bindings (benchmarks/spatial/spatial_bench.py).
 A row that fails its check is printed as FAIL and not timed, and the exit status is 1; a contender whose
 toolchain is missing (no SymForce Python, no AVX2) is printed as skipped with the reason.
 """
@@ -526,11 +530,19 @@ def _is_ours(row: dict) -> bool:
     return row["id"].startswith(("ours.", "sim.ours."))
 
 
+def _ratio_key(row: dict) -> tuple:
+    """The rows one ratio_to_our_best compares: a group; of the derivation, a group and link count; of the
+    spatial Python rows, a group and function."""
+    if row["group"] == "derivation":
+        return row["group"], row.get("build")
+    return row["group"], row.get("function") if row["group"].startswith("spatial.") else None
+
+
 def ratios(rows: list[dict]) -> None:
     """ratio_to_our_best: each row's median over the smallest median among our entries of its group
-    (of the derivation: of its group and link count)."""
-    for key in {(r["group"], r.get("build") if r["group"] == "derivation" else None) for r in rows}:
-        sel = [r for r in rows if (r["group"], r.get("build") if r["group"] == "derivation" else None) == key]
+    (of the derivation: of its group and link count; of the spatial Python rows: of its function)."""
+    for key in {_ratio_key(r) for r in rows}:
+        sel = [r for r in rows if _ratio_key(r) == key]
         unit = "wall_ms" if key[0] == "derivation" else "cpu_ns"
         ours = [r[unit]["median"] for r in sel if r["status"] == "ok" and _is_ours(r)]
         for r in sel:
@@ -566,6 +578,11 @@ def table(rows: list[dict]) -> str:
             ir = f"{r['instructions_per_call']:8.0f}" if r.get("instructions_per_call") else f"{'-':>8s}"
             rng = f"[{t['min']:.1f}, {t['max']:.1f}]"
             lines.append(f"{head} {t['median']:9.1f} {rng:>20s} {wall:9.1f} {r.get('ratio_to_our_best', 0):7.2f} {ir}")
+    spatial = [r for r in rows if r["group"].startswith("spatial.")]
+    if spatial:
+        import spatial_bench  # noqa: E402  (on sys.path once the spatial part ran)
+
+        lines.append(spatial_bench.table(spatial))
     return "\n".join(lines)
 
 
@@ -578,10 +595,14 @@ def main(argv=None) -> int:
     ap.add_argument("--sim-rounds", type=int, default=9)
     ap.add_argument("--derive-repeats", type=int, default=3)
     ap.add_argument("--count-states", type=int, default=1024, help="states per callgrind run")
-    ap.add_argument("--only", choices=("c", "sim", "derive"), action="append", help="run only these parts")
+    ap.add_argument("--spatial-states", type=int, default=16384)
+    ap.add_argument("--spatial-rounds", type=int, default=41)
+    ap.add_argument("--spatial-python-batch", type=int, default=4096)
+    ap.add_argument("--spatial-python-rounds", type=int, default=9)
+    ap.add_argument("--only", choices=("c", "sim", "derive", "spatial"), action="append", help="run only these parts")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results.json")
     args = ap.parse_args(argv)
-    parts = set(args.only or ("c", "sim", "derive"))
+    parts = set(args.only or ("c", "sim", "derive", "spatial"))
     started = datetime.datetime.now(datetime.UTC)
     info = machine(OPT)
     skipped: dict[str, str] = {}
@@ -659,6 +680,25 @@ def main(argv=None) -> int:
         failed |= any(r["status"] != "ok" for r in sim)
         rows += sim
         info["sim_steps"], info["sim_rounds"] = args.sim_steps, args.sim_rounds
+    if "spatial" in parts:
+        sys.path.insert(0, str(ROOT / "benchmarks" / "spatial"))
+        import spatial_bench  # noqa: E402
+
+        try:
+            sp_rows, sp_info, sp_skipped, sp_failed = spatial_bench.run(
+                states=args.spatial_states,
+                rounds=args.spatial_rounds,
+                count_states=args.count_states,
+                python_batch=args.spatial_python_batch,
+                python_rounds=args.spatial_python_rounds,
+            )
+            rows += sp_rows
+            info.update(sp_info)
+            skipped.update(sp_skipped)
+            failed |= sp_failed
+        except spatial_bench.SpatialError as err:
+            rows.append({"id": "spatial", "group": "spatial", "status": f"FAIL: {err}"})
+            failed = True
     if "derive" in parts:
         log(f"bench: derivation, 3 4 5 links x {args.derive_repeats} fresh runs each, ours and LagrangesMethod")
         der, _ = derivation_rows(args.derive_repeats)

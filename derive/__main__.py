@@ -16,10 +16,13 @@ import time
 from armgen.cli import SCHEMA_HINT
 from armgen.output import OutputError, OutputFolder
 from armgen.paths import CHECKOUT, resource
+from armgen.yaml_input import InputFileError
 
 from .cost import admit
 from .model import derive_model
-from .robot import RobotFileError, load_robot
+from .robot import Robot, load_robot
+from .spatial.chain import Chain
+from .spatial.derivation import derive_spatial
 
 # The report's arm, and (in a checkout) the repository's generated/; never relative to the cwd.
 DEFAULT_ROBOT = resource("robots/planar3.yaml")
@@ -28,7 +31,22 @@ DEFAULT_OUT = CHECKOUT / "generated" if CHECKOUT is not None else None
 
 def main(argv=None, prog: str = "python -m derive") -> int:
     ap = argparse.ArgumentParser(prog=prog, description=__doc__, epilog=SCHEMA_HINT)
-    ap.add_argument("--robot", default=None, help="robot file (YAML; default: the report's arm, robots/planar3.yaml)")
+    ap.add_argument(
+        "--robot",
+        default=None,
+        help="robot file: a planar arm's YAML, or a URDF (*.urdf) for a spatial serial chain "
+        "(default: the report's arm, robots/planar3.yaml)",
+    )
+    urdf = ap.add_argument_group("URDF chains (docs/urdf_input.md)")
+    urdf.add_argument("--base", default=None, help="base link (default: the tree's root)")
+    urdf.add_argument("--tip", default=None, help="tip link (default: the single leaf below the base)")
+    urdf.add_argument(
+        "--lock",
+        default="",
+        help="comma-separated joints off the chain to hold at 0 and merge (e.g. a gripper's fingers)",
+    )
+    urdf.add_argument("--gravity", default=None, help="gravity along -z of the base frame (m/s^2; default 9.81)")
+    urdf.add_argument("--name", default=None, help="C prefix and module name (default: the URDF robot name)")
     ap.add_argument(
         "--out",
         default=None,
@@ -51,12 +69,31 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.robot is None:
         args.robot = str(DEFAULT_ROBOT)
         args.out = args.out or (str(DEFAULT_OUT) if DEFAULT_OUT is not None else None)
+    spatial = args.robot.lower().endswith(".urdf")
+    robot: Robot | Chain
     try:
-        robot = load_robot(args.robot)
-    except RobotFileError as exc:
+        if spatial:
+            from .urdf import load_urdf
+
+            robot = load_urdf(
+                args.robot,
+                base=args.base,
+                tip=args.tip,
+                lock=tuple(x.strip() for x in args.lock.split(",") if x.strip()),
+                gravity=args.gravity,
+                name=args.name,
+            )
+        else:
+            for flag in ("base", "tip", "gravity", "name"):
+                if getattr(args, flag) is not None:
+                    ap.error(f"--{flag} applies to URDF files only")
+            if args.lock:
+                ap.error("--lock applies to URDF files only")
+            robot = load_robot(args.robot)
+    except InputFileError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if not admit(robot, generate=args.out is not None, allow_slow=args.allow_slow):
+    if not spatial and not admit(robot, generate=args.out is not None, allow_slow=args.allow_slow):
         return 2
     folder: OutputFolder | None = None
     if args.out is not None:
@@ -67,11 +104,15 @@ def main(argv=None, prog: str = "python -m derive") -> int:
         except OutputError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-    print(f"robot {robot.name}: {robot.dof} links from {robot.source}")
+    what = "joints" if spatial else "links"
+    print(f"robot {robot.name}: {robot.dof} {what} from {robot.source}")
     log = lambda name, dt: print(f"  {name:<16s}{dt * 1e3:9.1f} ms", flush=True)  # noqa: E731
     t0 = time.perf_counter()
     if args.out is None:
-        derive_model(robot.dof, log=log)
+        if isinstance(robot, Chain):
+            derive_spatial(robot, log=log)
+        else:
+            derive_model(robot.dof, log=log)
         print(f"  {'total':<16s}{(time.perf_counter() - t0) * 1e3:9.1f} ms")
         print("derived only; pass --out DIR to generate code")
         return 0

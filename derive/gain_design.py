@@ -36,6 +36,11 @@ def damping_symmetric_design(m0: np.ndarray, k_p: np.ndarray, zeta: float) -> np
     principal root gives sqrt(M0^-1 K_p) = M0^-1/2 S M0^1/2, so this is the
     same matrix as the report's design, computed without a non-symmetric root
     (the tests show the two agree, which refutes docs/errata.md erratum 7, SPEC.md's claim)."""
+    # K_p's own definiteness decides, not that of M0^-1/2 K_p M0^-1/2: a singular K_p's zero eigenvalue
+    # comes out of the product as +-1e-16, whichever sign the rounding (FMA or not) gives.
+    w = np.linalg.eigvalsh((k_p + k_p.T) / 2)
+    if np.any(w <= 0):
+        raise ValueError(f"K_p is not positive definite (eigenvalues {w})")
     m_half, m_neg_half = _spd_power(m0, 0.5), _spd_power(m0, -0.5)
     inner = _spd_power(m_neg_half @ k_p @ m_neg_half, 0.5)
     return 2.0 * zeta * m_half @ inner @ m_half

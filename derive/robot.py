@@ -101,6 +101,30 @@ def _decimal(path, field: str, text: str, shown: str) -> Fraction:
     return -value if sign == "-" else value
 
 
+def exact_decimal(
+    path, field: str, text: str, *, error: type[InputFileError] = RobotFileError, bounded: bool = True
+) -> Fraction:
+    """The exact value of one decimal text ("-1.25e-3"; no ratio, inf or nan), with at most MAX_DIGITS
+    significant digits, refused in one line through `error` (another file kind's InputFileError subclass):
+    the one decimal parser. `bounded` applies robot files' magnitude rule (every non-zero value in
+    [1e-9, 1e9]); without it a non-zero magnitude need only lie in [1e-300, 1e300] (well inside double)."""
+    shown = short_repr(text)
+    m = _DECIMAL.match(text)
+    if not m or not (m.group(2) or m.group(3)):
+        raise error(path, field, f"expected a decimal number (SI units, no unit suffix), got {shown}")
+    try:
+        value = _decimal(path, field, text, shown)
+        if bounded:
+            _check_magnitude(path, field, value, shown)
+    except RobotFileError as exc:
+        if error is RobotFileError:
+            raise
+        raise error(path, field, exc.problem) from None
+    if not bounded and value != 0 and not Fraction(1, 10**300) <= abs(value) <= 10**300:
+        raise error(path, field, f"{shown}: a non-zero value must have a magnitude in [1e-300, 1e300] (double's range)")
+    return value
+
+
 def _exact(path, field: str, value) -> Fraction:
     """Turn a YAML value into an exact Fraction in range, or raise naming the field."""
     shown = short_repr(value)

@@ -15,6 +15,11 @@ Where a robot's generated code is (generated_folder), in this order:
    robot file's bytes and of the derivation's sources (those of mk/codegen.mk's
    CODEGEN_SOURCES), generated on first use with ``python -m derive`` into a
    temporary sibling and renamed into place, never into generated/.
+
+A robot is a planar robot file's derive.robot.Robot or a spatial chain read from a
+URDF (derive.spatial.chain.Chain, from derive.urdf.load_urdf): for a chain the
+cache hash also covers the load_urdf arguments that chose it (base, tip, lock,
+name, gravity), and the derivation is run with the same flags.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ import numpy as np
 
 from armgen.paths import PACKAGE, build_root, source_root
 from armgen.templates import TEMPLATE_ROOT
+from derive.spatial.chain import Chain
 
 ROOT = source_root()  # the repository, or the installed package's data (armgen/paths.py)
 # The checked-in generated code (a checkout; installed armgen ships none there, so every robot is generated
@@ -51,6 +57,47 @@ DERIVATION_SOURCES = (
     TEMPLATE_ROOT / "python",
     TEMPLATE_ROOT / "casadi",
 )
+
+
+def is_spatial(robot) -> bool:
+    """Whether robot is a spatial chain read from a URDF (else a planar robot file's Robot)."""
+    return isinstance(robot, Chain)
+
+
+# A spatial chain's parameter groups (the manifest's "params") -> the attribute of each body's Inertial:
+# (name, index into the tuple or None for a scalar attribute).
+_CHAIN_GROUPS = {
+    "mass": ("mass", None),
+    "com_x": ("com", 0),
+    "com_y": ("com", 1),
+    "com_z": ("com", 2),
+    "inertia_xx": ("inertia", 0),
+    "inertia_xy": ("inertia", 1),
+    "inertia_xz": ("inertia", 2),
+    "inertia_yy": ("inertia", 3),
+    "inertia_yz": ("inertia", 4),
+    "inertia_zz": ("inertia", 5),
+}
+
+
+def _group_values(robot, group: dict) -> list:
+    """The exact values of one parameter group of the manifest for robot (planar Robot or Chain)."""
+    name = group["name"]
+    if group["scalar"]:
+        return [getattr(robot, name)]
+    if is_spatial(robot):
+        if name not in _CHAIN_GROUPS:
+            raise GeneratedCodeError(f"parameter group {name!r} of the manifest is not a body attribute of a chain")
+        attr, index = _CHAIN_GROUPS[name]
+        return [getattr(b, attr) if index is None else getattr(b, attr)[index] for b in robot.bodies]
+    return [getattr(link, name) for link in robot.links]
+
+
+def default_joint_damping(robot) -> np.ndarray:
+    """The plant's joint friction a robot file gives: the links' damping, or the URDF joints' <dynamics damping>."""
+    if is_spatial(robot):
+        return np.array([float(j.damping) for j in robot.joints])
+    return np.array([float(link.damping) for link in robot.links])
 
 
 class GeneratedCodeError(RuntimeError):
@@ -88,6 +135,12 @@ class Api:
     def dof(self) -> int:
         return int(self.data["dof"])
 
+    @property
+    def spatial(self) -> bool:
+        """Whether the code is a spatial arm's (fk gives position and R; a 6-row task)."""
+        fk = next((f for f in self.data["functions"] if f["name"] == "fk"), None)
+        return fk is not None and len(fk["outputs"]) == 2
+
     def file(self, key: str) -> Path:
         """A generated file by its manifest key, e.g. file("c_source") -> DIR/c/arm3.c."""
         return self.folder / self.data["files"][key]
@@ -114,10 +167,7 @@ class Api:
         the links' attribute of that name, a scalar group the robot's."""
         out = []
         for group in self.data["params"]:
-            if group["scalar"]:
-                out.append(getattr(robot, group["name"]))
-            else:
-                out.extend(getattr(link, group["name"]) for link in robot.links)
+            out.extend(_group_values(robot, group))
         return out
 
     def param_vector(self, robot) -> np.ndarray:
@@ -135,12 +185,10 @@ class Api:
             return f"generated for robot {self.robot!r}, not {robot.name!r}"
         if self.dof != robot.dof:
             return f"generated for {self.dof} joints, the robot file has {robot.dof}"
+        if self.spatial != is_spatial(robot):
+            return f"generated for a {'spatial' if self.spatial else 'planar'} arm, the robot is not"
         for group in self.data["params"]:
-            mine = (
-                [getattr(robot, group["name"])]
-                if group["scalar"]
-                else [getattr(link, group["name"]) for link in robot.links]
-            )
+            mine = _group_values(robot, group)
             for i, (theirs, ours) in enumerate(zip(group["exact"], mine)):
                 if Fraction(theirs) != Fraction(str(ours)):
                     where = group["name"] if group["scalar"] else f"{group['name']}[{i}]"
@@ -191,7 +239,29 @@ def sources_digest() -> str:
 def cache_folder(robot, cache: Path = CACHE_DIR) -> Path:
     """Where robot (a derive.robot.Robot) is generated when generated/ does not hold it."""
     h = hashlib.sha256(Path(robot.source).read_bytes() + b"\0" + sources_digest().encode())
+    if is_spatial(robot):
+        h.update(b"\0" + json.dumps(derive_flags(robot)).encode())
     return Path(cache) / "gen" / f"{robot.name}-{h.hexdigest()[:12]}"
+
+
+def derive_flags(robot) -> list[str]:
+    """The `python -m derive` flags besides --robot and --out that give this robot: for a chain, the
+    load_urdf arguments it was read with (docs/urdf_input.md); none for a planar robot file."""
+    if not is_spatial(robot):
+        return []
+    flags = ["--base", robot.base, "--tip", robot.tip, "--name", robot.name, "--gravity", _decimal(robot.gravity)]
+    if robot.locked:
+        flags += ["--lock", ",".join(robot.locked)]
+    return flags
+
+
+def _decimal(value) -> str:
+    """An exact rational as the decimal text the derive CLI reads back to the same value."""
+    f = Fraction(str(value))
+    text = repr(float(f))
+    if Fraction(text) != f:
+        raise GeneratedCodeError(f"gravity {value} has no short decimal form to pass to python -m derive")
+    return text
 
 
 def generate(robot, folder: Path) -> Path:
@@ -201,7 +271,16 @@ def generate(robot, folder: Path) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{folder.name}-", dir=folder.parent))
     try:
         proc = subprocess.run(
-            [sys.executable, "-m", "derive", "--robot", str(Path(robot.source).resolve()), "--out", str(tmp)],
+            [
+                sys.executable,
+                "-m",
+                "derive",
+                "--robot",
+                str(Path(robot.source).resolve()),
+                *derive_flags(robot),
+                "--out",
+                str(tmp),
+            ],
             cwd=ROOT,
             capture_output=True,
             text=True,

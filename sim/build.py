@@ -6,7 +6,7 @@ and the folded build (<robot>.c with <NAME>_FOLD_PARAMS, its _sc functions
 renamed <fn>_folded and every other global made local, so both builds link
 into one library; sim_loop.c calls it when a run's parameters are the robot
 file's). The functions to fold and the -DSIM_HAS_<fn> of sim_loop.c come from
-the manifest.
+the manifest, and so does -DSIM_SPATIAL for a spatial arm (a URDF chain: 3-D task, sim_loop.h).
 
 Cache: <cache>/<robot>-<hash12>/libsim_<robot>.so beside build.json (flags,
 compiler, each source's sha256), hash12 = the first 12 hex digits of sha256
@@ -25,6 +25,14 @@ halves a multiply-add's latency (the wall row of `make sim-bench` went from
 (SIM_NATIVE=0) gives the portable -O2 build. No -ffast-math: the loop's NaN/Inf
 checks rely on IEEE semantics. sim_loop.c builds with -Werror; the generated
 files keep the codegen's own warning policy.
+
+A spatial arm's generated C is large (the Panda's panda.c is 4.3 MB of
+straight-line code) and compiled twice (the parameter and the folded build):
+gcc takes ~100 s for it at -O3 -march=native, ~30 s at -O1 or -Og and 2.6 s at
+-O0 (measured on this 2-core machine), while a step at -O0 costs only about
+twice -O1's (the Panda's 2000-step run: 6.8 ms against 3.8 ms). So its model
+objects are compiled at -O0 (SPATIAL_MODEL_OPT, the rest of the flags
+unchanged): first use costs seconds, not minutes. sim_loop.c keeps the flags above.
 """
 
 from __future__ import annotations
@@ -51,6 +59,7 @@ CC = os.environ.get("SIM_CC", "gcc")
 OBJCOPY = os.environ.get("SIM_OBJCOPY", "objcopy")
 PORTABLE_FLAGS = ("-std=c11", "-O2", "-fPIC", "-Wall", "-Wextra")
 NATIVE_FLAGS = ("-std=c11", "-O3", "-march=native", "-ffp-contract=fast", "-fPIC", "-Wall", "-Wextra")
+SPATIAL_MODEL_OPT = "-O0"  # a spatial arm's generated model objects (see the module doc)
 
 
 class BuildError(GeneratedCodeError):
@@ -132,10 +141,18 @@ def library_folder(api: Api, native: bool | None = None, cache: Path = CACHE_DIR
     return Path(cache) / f"{api.robot}-{build_key(api, flags(native))[0]}"
 
 
+def model_flags(api: Api, cflags: tuple[str, ...]) -> tuple[str, ...]:
+    """The flags of the generated model objects: cflags, at SPATIAL_MODEL_OPT for a spatial arm."""
+    if not api.spatial:
+        return cflags
+    return tuple(SPATIAL_MODEL_OPT if f.startswith("-O") else f for f in cflags)
+
+
 def _commands(api: Api, cflags: tuple[str, ...], out: Path) -> tuple[list[list[str]], list[str], list[str]]:
     """(compile commands, objcopy command, link command) writing into out."""
     r, gen_c = api.robot, api.file("c_header").parent
     cc = [CC, *cflags, f"-I{gen_c}"]
+    model_cc = [CC, *(model_flags(api, cflags)), f"-I{gen_c}"]
     has = [f"-DSIM_HAS_{name}" for name in api.functions]
     folded = [f["sincos"] for f in api.data["functions"] if f["sincos"]]
     if not folded:
@@ -150,15 +167,16 @@ def _commands(api: Api, cflags: tuple[str, ...], out: Path) -> tuple[list[list[s
             f'-DSIM_ROBOT_HEADER="{api.file("c_header").name}"',
             f'-DSIM_API_HEADER="{api.file("c_api_header").name}"',
             *has,
+            *(["-DSIM_SPATIAL"] if api.spatial else []),
             "-c",
             str(CSRC / "sim_loop.c"),
             "-o",
             str(out / "sim_loop.o"),
         ],
-        [*cc, "-c", str(api.file("c_source")), "-o", str(out / "model.o")],
-        [*cc, "-c", str(api.file("c_batch_source")), "-o", str(out / "model_batch.o")],
+        [*model_cc, "-c", str(api.file("c_source")), "-o", str(out / "model.o")],
+        [*model_cc, "-c", str(api.file("c_batch_source")), "-o", str(out / "model_batch.o")],
         [
-            *cc,
+            *model_cc,
             f"-D{api.data['c']['fold_macro']}",
             *(f"-D{f}={f}_folded" for f in folded),
             "-c",

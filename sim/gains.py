@@ -49,6 +49,7 @@ class ResolvedGains:
     lam: float
     K_I: np.ndarray | None
     friction: np.ndarray | None  # operational_space_control: the joint friction it compensates
+    R_d: np.ndarray | None = None  # spatial arms: the tool's target orientation (3 x 3)
 
 
 def resolve(scenario: Scenario, model) -> ResolvedGains:
@@ -65,9 +66,13 @@ def resolve(scenario: Scenario, model) -> ResolvedGains:
             raise ScenarioError(
                 scenario.path, "controller.K_d.design", f"{k_d.method} cannot be designed at q0: {exc}"
             ) from None
-    x_d = c.x_d
+    x_d, r_d = c.x_d, c.R_d
     if c.type in CARTESIAN_CONTROLLERS and x_d is None:
-        x_d = np.asarray(model.fk(c.q_d))[:2]
+        if scenario.spatial:  # fk gives (position, R)
+            position, rotation = model.fk(c.q_d)
+            x_d, r_d = np.asarray(position), np.asarray(rotation).reshape(3, 3)
+        else:
+            x_d = np.asarray(model.fk(c.q_d))[:2]
     return ResolvedGains(
         controller=c.type,
         q_d=c.q_d,
@@ -89,6 +94,7 @@ def resolve(scenario: Scenario, model) -> ResolvedGains:
             if c.friction is None
             else c.friction
         ),
+        R_d=r_d,
     )
 
 
@@ -183,7 +189,9 @@ def damping_terms(scenario: Scenario, model, gains: ResolvedGains, q) -> list[Da
     """The held torque's damping terms at q, one per gain of the controller."""
     c = gains.controller
     terms = []
-    if c not in KNOWN_DAMPING_LAWS and c in getattr(model, "functions", {}):  # "none" has no function
+    # A spatial arm's laws have a 6-row task: their terms come from the generated functions.
+    generic = c not in KNOWN_DAMPING_LAWS or scenario.spatial
+    if generic and c in getattr(model, "functions", {}):  # "none" has no function
         if gains.friction is None:  # a law taking b compensates the plant's friction unless given (sim/run.py)
             own = scenario.controller.friction
             gains = replace(gains, friction=scenario.joint_damping if own is None else own)

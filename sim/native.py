@@ -28,7 +28,8 @@ from . import build
 HEADER = Path(__file__).resolve().parent / "csrc" / "sim_loop.h"
 BUILD_DIR = manifest.CACHE_DIR
 
-# Record arrays: name -> columns per row (n means the joint count).
+# Record arrays: name -> columns per row (n means the joint count; a spatial arm's pose has 12 columns,
+# position and R, and its tcp_velocity 6: allocate_record's pose and velocity).
 RECORD_FIELDS = {
     "q": "n",
     "dq": "n",
@@ -134,8 +135,10 @@ def _contiguous(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def allocate_record(n: int, n_steps: int) -> dict[str, np.ndarray]:
-    return {name: np.empty((n_steps + 1, n if cols == "n" else cols)) for name, cols in RECORD_FIELDS.items()}
+def allocate_record(n: int, n_steps: int, pose: int = 3, velocity: int = 3) -> dict[str, np.ndarray]:
+    """The record arrays of a run; pose and velocity: the loop's sim_pose_size(), sim_velocity_size()."""
+    sizes = dict(RECORD_FIELDS, pose=pose, tcp_velocity=velocity)
+    return {name: np.empty((n_steps + 1, n if cols == "n" else cols)) for name, cols in sizes.items()}
 
 
 def run(
@@ -184,7 +187,7 @@ def run(
             setattr(cfg, key, value)
     cfg.n_steps = n_steps
     if record is None:
-        record = allocate_record(n, n_steps)
+        record = allocate_record(n, n_steps, int(native.lib.sim_pose_size()), int(native.lib.sim_velocity_size()))
     for name, arr in record.items():
         if arr.shape[0] != n_steps + 1 or not arr.flags.c_contiguous or arr.dtype != np.float64:
             raise ValueError(f"record[{name!r}]: expected C-contiguous float64 with {n_steps + 1} rows")

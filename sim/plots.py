@@ -54,6 +54,18 @@ def _torques(ax, tr, sc, gains):
 
 
 def _tcp_pose(ax, tr, sc, gains):
+    if tr.spatial:
+        for i, name in enumerate(("x", "y", "z")):
+            (line,) = ax.plot(tr.t, tr.pose[:, i], label=name)
+            if gains.x_d is not None:
+                ax.axhline(gains.x_d[i], color=line.get_color(), ls="--", lw=0.8)
+        ax.set_ylabel("TCP position (m)")
+        if gains.R_d is not None:  # the rotation angle between R and R_d
+            cos = (np.einsum("kij,ij->k", tr.rotation, gains.R_d) - 1.0) / 2.0
+            twin = ax.twinx()
+            twin.plot(tr.t, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))), color="0.5", lw=0.9, label="angle to R_d")
+            twin.set_ylabel("angle to R_d (deg)", color="0.4")
+        return
     for i, name in enumerate(("x", "y")):
         (line,) = ax.plot(tr.t, tr.pose[:, i], label=name)
         if gains.x_d is not None:
@@ -65,7 +77,10 @@ def _tcp_pose(ax, tr, sc, gains):
 
 
 def _tcp_velocity(ax, tr, sc, gains):
-    for i, name in enumerate(("dx (m/s)", "dy (m/s)", "dphi (rad/s)")):
+    names = ("dx (m/s)", "dy (m/s)", "dphi (rad/s)")
+    if tr.spatial:
+        names = ("dx (m/s)", "dy (m/s)", "dz (m/s)", "wx (rad/s)", "wy (rad/s)", "wz (rad/s)")
+    for i, name in enumerate(names):
         ax.plot(tr.t, tr.tcp_velocity[:, i], label=name)
     ax.set_ylabel("TCP velocity")
 
@@ -111,7 +126,12 @@ def _tcp_path(ax, tr, sc, gains):
     ax.plot(tr.pose[0, 0], tr.pose[0, 1], "o", color="g", label="start")
     ax.plot(tr.pose[-1, 0], tr.pose[-1, 1], "s", color="k", label="end")
     if gains.x_d is not None:
-        ax.plot(*gains.x_d, "x", color="r", ms=9, label="x_d")
+        ax.plot(*gains.x_d[:2], "x", color="r", ms=9, label="x_d")
+    if tr.spatial:  # its projection on the base's x-y plane, no reach circle
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        return
     reach = float(sum(link.length for link in sc.robot.links))
     ax.add_patch(plt.Circle((0, 0), reach, fill=False, ls=":", color="0.6", label="reach"))
     if sc.wall is not None:

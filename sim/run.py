@@ -67,6 +67,7 @@ def loop_config(scenario: Scenario, gains: ResolvedGains, noise: dict) -> dict:
         "K_p": _flat(gains.K_p),
         "K_d": _flat(gains.K_d),
         "x_d": _flat(gains.x_d),
+        "R_d": _flat(gains.R_d),
         "K": _flat(gains.K),
         "D": _flat(gains.D),
         "D_null": _flat(gains.D_null),
@@ -180,7 +181,7 @@ def _cause(scenario: Scenario, model, gains: ResolvedGains, q, tau, t: float) ->
     if gains.controller in ("joint_pd", "joint_pd_uncompensated"):
         stiffness, field = gains.K_p, "controller.K_p"
     elif gains.K is not None:
-        jt = np.asarray(model.jacobian(q))[:2]
+        jt = np.asarray(model.jacobian(q))[: gains.K.shape[0]]  # planar: the translational rows
         stiffness = jt.T @ gains.K @ jt
     if stiffness is not None:
         damping = sum((d.matrix for d in damping_terms(scenario, model, gains, q)), np.zeros_like(minv))

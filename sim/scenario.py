@@ -19,11 +19,21 @@ functions' defaults (the manifest's regularisers). Design-time values that
 need the model (K_d from the square-root design, x_d = FK(q_d)) stay symbolic
 here as :class:`DampingDesign` or ``x_d=None`` with ``q_d`` set, and are
 resolved by ``sim.gains``.
+
+``robot`` is a planar robot file (a path) or a spatial arm read from a URDF,
+a mapping ``{urdf: PATH, tip: LINK, base: LINK, lock: [JOINT, ...], name: NAME,
+gravity: G}`` of derive.urdf.load_urdf's arguments (only ``urdf`` required;
+PATH relative to the scenario, or ``example-robot-data:REL`` for REL under the
+installed example-robot-data's robots/). A spatial arm's Cartesian target is
+``x_d: [x, y, z]`` with ``R_d: [[...], [...], [...]]`` (a rotation, rows), or
+a joint target (x_d, R_d = FK(q_d)); its K and D are 6 x 6 on [position;
+orientation]; it has no wall.
 """
 
 from __future__ import annotations
 
 import math
+import sysconfig
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +43,8 @@ import numpy as np
 from armgen.yaml_input import FieldReader, InputFileError, field_name, kind, load_yaml, short_repr
 from derive.codegen.spec import EPS_AVOIDANCE_DEFAULT, LAM_DEFAULT
 from derive.robot import Robot, RobotFileError, load_robot
+from derive.spatial.chain import Chain
+from derive.urdf import load_urdf
 
 from . import api as manifest
 
@@ -54,7 +66,7 @@ MAX_PATH = 4096  # PATH_MAX on Linux
 # input's name in the spec; a robot's manifest says which inputs each of its
 # controllers takes, so a new law with these inputs needs no edit here.
 STATE_INPUTS = ("q", "dq")  # the measurement: nothing to give
-TARGET_INPUTS = ("q_d", "x_d")  # q_d / q_d_deg; x_d, or a joint target (x_d = FK(q_d))
+TARGET_INPUTS = ("q_d", "x_d", "R_d")  # q_d / q_d_deg; x_d (and R_d), or a joint target (x_d, R_d = FK(q_d))
 GAIN_INPUTS = ("K_p", "K_d", "K", "D", "D_null")  # required gains (K_d: also a damping design)
 NUMBER_INPUTS = ("k_s", "m_threshold", "eps", "lam")  # optional, >= 0; default 0 or the law's regulariser default
 INPUT_KEYS = {"b": "friction"}  # optional; default the plant's joint_damping
@@ -142,6 +154,14 @@ TOP_KEYS = (
 )
 
 
+# A spatial arm's robot mapping: derive.urdf.load_urdf's arguments (docs/urdf_input.md).
+URDF_KEYS = ("urdf", "tip", "base", "lock", "name", "gravity")
+# `urdf: example-robot-data:REL` names REL under the installed example-robot-data wheel's robots/.
+EXAMPLE_ROBOT_DATA = "example-robot-data:"
+EXAMPLE_ROBOTS = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+ROTATION_TOLERANCE = 1e-9  # |R_d R_d^T - I| and |det R_d - 1|: a rotation written to ~10 digits passes
+
+
 class ScenarioError(InputFileError):
     """A scenario file is malformed; the message is one line naming file and field."""
 
@@ -158,7 +178,8 @@ class DampingDesign:
 class Controller:
     type: str
     q_d: np.ndarray | None = None  # joint target (rad); for Cartesian laws x_d = FK(q_d)
-    x_d: np.ndarray | None = None  # TCP target [x, y] (m)
+    x_d: np.ndarray | None = None  # TCP target [x, y] (m); spatial arms: the tool position [x, y, z]
+    R_d: np.ndarray | None = None  # spatial arms: the tool's target orientation (3 x 3)
     K_p: np.ndarray | None = None
     K_d: np.ndarray | DampingDesign | None = None
     K: np.ndarray | None = None
@@ -197,7 +218,7 @@ class Noise:
 @dataclass(frozen=True)
 class Scenario:
     path: Path
-    robot: Robot
+    robot: Robot | Chain  # a planar robot file's, or a spatial chain read from a URDF
     robot_path: Path
     duration: float
     dt: float
@@ -223,6 +244,10 @@ class Scenario:
     @property
     def dof(self) -> int:
         return self.robot.dof
+
+    @property
+    def spatial(self) -> bool:
+        return isinstance(self.robot, Chain)
 
 
 class _Reader(FieldReader):
@@ -342,7 +367,7 @@ def _controller(r: _Reader, raw, n: int, table) -> Controller:
     if "q_d" in law.inputs:
         targets = ("q_d", "q_d_deg")
     elif "x_d" in law.inputs:
-        targets = ("x_d", "q_d", "q_d_deg")
+        targets = ("x_d",) + (("R_d",) if "R_d" in law.inputs else ()) + ("q_d", "q_d_deg")
     r.mapping("controller", raw, ("type",) + targets + required + optional)
     for key in required:
         if key not in raw:
@@ -353,9 +378,21 @@ def _controller(r: _Reader, raw, n: int, table) -> Controller:
     elif "x_d" in law.inputs:
         q_d = r.angles(raw, "controller", "q_d", n, required=False)
         if ("x_d" in raw) == (q_d is not None):
-            r.fail("controller.x_d", "give exactly one of x_d [x, y] or a joint target q_d / q_d_deg (x_d = FK(q_d))")
+            r.fail(
+                "controller.x_d",
+                "give exactly one of x_d [x, y, z] with R_d or a joint target q_d / q_d_deg (x_d, R_d = FK(q_d))"
+                if "R_d" in law.inputs
+                else "give exactly one of x_d [x, y] or a joint target q_d / q_d_deg (x_d = FK(q_d))",
+            )
         kw["q_d"] = q_d
         kw["x_d"] = r.vector("controller.x_d", raw["x_d"], law.input("x_d")["size"]) if "x_d" in raw else None
+        if "R_d" in law.inputs:
+            if ("R_d" in raw) != ("x_d" in raw):
+                r.fail(
+                    "controller.R_d",
+                    "give x_d [x, y, z] together with R_d (3 rows of 3), or a joint target q_d / q_d_deg alone",
+                )
+            kw["R_d"] = _rotation(r, "controller.R_d", raw["R_d"]) if "R_d" in raw else None
     for key in law.inputs:
         if key == "K_d":
             kw[key] = _damping(r, raw[key], n)
@@ -380,6 +417,57 @@ def _controller(r: _Reader, raw, n: int, table) -> Controller:
     return Controller(**kw)
 
 
+def _rotation(r: _Reader, where: str, raw) -> np.ndarray:
+    """3 rows of 3 numbers forming a rotation: orthonormal with det +1, to ROTATION_TOLERANCE."""
+    if not isinstance(raw, list) or len(raw) != 3 or not all(isinstance(row, list) for row in raw):
+        r.fail(where, f"expected a rotation matrix, 3 rows of 3 numbers, got {short_repr(raw)}")
+    mat = np.array([r.vector(f"{where}[{i}]", row, 3) for i, row in enumerate(raw)])
+    off = float(np.max(np.abs(mat @ mat.T - np.eye(3))))
+    if off > ROTATION_TOLERANCE:
+        r.fail(where, f"is not orthonormal: max |R_d R_d^T - I| = {off:.3g} > {ROTATION_TOLERANCE:g}")
+    det = float(np.linalg.det(mat))
+    if abs(det - 1.0) > ROTATION_TOLERANCE:
+        r.fail(where, f"has det {det:.6g}, not +1 (a reflection is not a rotation)")
+    return mat
+
+
+def _urdf_robot(r: _Reader, path: Path, raw: dict) -> tuple[Chain, Path]:
+    """The spatial chain of a `robot: {urdf: ..., tip: ..., ...}` mapping, and the URDF's path."""
+    r.mapping("robot", raw, URDF_KEYS)
+    if "urdf" not in raw:
+        r.fail("robot.urdf", "missing (path of the URDF file, relative to this scenario, or example-robot-data:REL)")
+    given = raw["urdf"]
+    if not isinstance(given, str) or not given or len(given) > MAX_PATH or "\0" in given:
+        r.fail("robot.urdf", f"expected a file path, got {short_repr(given)}")
+    if given.startswith(EXAMPLE_ROBOT_DATA):
+        urdf = EXAMPLE_ROBOTS / given[len(EXAMPLE_ROBOT_DATA) :]
+        if not EXAMPLE_ROBOTS.is_dir():
+            r.fail("robot.urdf", f"example-robot-data is not installed (no {EXAMPLE_ROBOTS})")
+    else:
+        urdf = path.parent / given
+    try:
+        urdf = urdf.resolve()
+    except (OSError, RuntimeError, ValueError) as exc:
+        r.fail("robot.urdf", f"cannot resolve {short_repr(given)}: {exc}")
+    kwargs: dict = {}
+    for key in ("tip", "base", "name"):
+        if key in raw:
+            if not isinstance(raw[key], str) or not raw[key]:
+                r.fail(f"robot.{key}", f"expected a name, got {short_repr(raw[key])}")
+            kwargs[key] = raw[key]
+    if "lock" in raw:
+        lock = raw["lock"]
+        if not isinstance(lock, list) or any(not isinstance(j, str) or not j for j in lock):
+            r.fail("robot.lock", f"expected a list of joint names, got {short_repr(lock)}")
+        kwargs["lock"] = tuple(lock)
+    if "gravity" in raw:
+        kwargs["gravity"] = r.number("robot.gravity", raw["gravity"], minimum=0.0)
+    try:
+        return load_urdf(urdf, **kwargs), urdf
+    except InputFileError as exc:
+        r.fail("robot", str(exc))
+
+
 def _damping(r: _Reader, raw, n: int):
     if isinstance(raw, dict):
         r.mapping("controller.K_d", raw, ("design", "zeta"))
@@ -394,9 +482,11 @@ def _damping(r: _Reader, raw, n: int):
     return r.gain("controller.K_d", raw, n)
 
 
-def _wall(r: _Reader, raw) -> Wall | None:
+def _wall(r: _Reader, raw, spatial: bool = False) -> Wall | None:
     if raw is None:
         return None
+    if spatial:
+        r.fail("wall", "not supported for a spatial (URDF) arm: the wall is a line in a planar arm's x-y plane")
     r.mapping("wall", raw, ("point", "normal", "stiffness", "damping"))
     for key in ("point", "normal", "stiffness", "damping"):
         if key not in raw:
@@ -462,21 +552,29 @@ def parse_scenario(data, path, generated=None) -> Scenario:
     r.mapping("", data, TOP_KEYS)
     if "robot" not in data:
         r.fail("robot", "missing (path of the robot file, relative to this scenario)")
-    if not isinstance(data["robot"], str) or not data["robot"]:
-        r.fail("robot", f"expected a file path, got {_kind(data['robot'])}")
-    if len(data["robot"]) > MAX_PATH or "\0" in data["robot"]:
-        r.fail(
-            "robot",
-            f"not a usable file path (longer than {MAX_PATH} characters or holding a NUL): {short_repr(data['robot'])}",
-        )
-    try:
-        robot_path = (path.parent / data["robot"]).resolve()
-    except (OSError, RuntimeError, ValueError) as exc:  # e.g. a symlink loop
-        r.fail("robot", f"cannot resolve {short_repr(data['robot'])}: {exc}")
-    try:
-        robot = load_robot(robot_path)
-    except RobotFileError as exc:
-        r.fail("robot", str(exc))
+    robot: Robot | Chain
+    if isinstance(data["robot"], dict):
+        robot, robot_path = _urdf_robot(r, path, data["robot"])
+    else:
+        if not isinstance(data["robot"], str) or not data["robot"]:
+            r.fail("robot", f"expected a file path (or a mapping {{urdf: ..., tip: ...}}), got {_kind(data['robot'])}")
+        if len(data["robot"]) > MAX_PATH or "\0" in data["robot"]:
+            r.fail(
+                "robot",
+                f"not a usable file path (longer than {MAX_PATH} characters or holding a NUL): "
+                f"{short_repr(data['robot'])}",
+            )
+        try:
+            robot_path = (path.parent / data["robot"]).resolve()
+        except (OSError, RuntimeError, ValueError) as exc:  # e.g. a symlink loop
+            r.fail("robot", f"cannot resolve {short_repr(data['robot'])}: {exc}")
+        if robot_path.suffix.lower() == ".urdf":
+            r.fail("robot", "a URDF is given as a mapping {urdf: PATH, tip: LINK, lock: [...], name: NAME}")
+        try:
+            robot = load_robot(robot_path)
+        except RobotFileError as exc:
+            r.fail("robot", str(exc))
+    spatial = isinstance(robot, Chain)
     n = robot.dof
 
     task = data.get("task")
@@ -501,7 +599,7 @@ def parse_scenario(data, path, generated=None) -> Scenario:
     damping = (
         r.vector("joint_damping", data["joint_damping"], n, minimum=0.0)
         if "joint_damping" in data
-        else np.array([float(link.damping) for link in robot.links])
+        else manifest.default_joint_damping(robot)
     )
 
     def table() -> dict[str, manifest.Controller]:
@@ -545,7 +643,7 @@ def parse_scenario(data, path, generated=None) -> Scenario:
         joint_damping=damping,
         controller=controller,
         observer_gain=observer_gain,
-        wall=_wall(r, data.get("wall")),
+        wall=_wall(r, data.get("wall"), spatial),
         noise=_noise(r, data.get("noise"), n, dt),
         output_every=stride,
         task=task,

@@ -16,6 +16,11 @@ import numpy as np
 
 from .files import atomic_path
 
+# A spatial arm's pose and velocity columns: the tool position, its rotation R (row-major, base frame)
+# and the twist [v; omega] in the base frame.
+SPATIAL_POSE = ("x", "y", "z", "R11", "R12", "R13", "R21", "R22", "R23", "R31", "R32", "R33")
+SPATIAL_VELOCITY = ("dx", "dy", "dz", "wx", "wy", "wz")
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -29,8 +34,8 @@ class Trajectory:
     tau_hat: np.ndarray
     tau_contact: np.ndarray
     tau_friction: np.ndarray
-    pose: np.ndarray  # x, y, phi
-    tcp_velocity: np.ndarray  # dx, dy, dphi
+    pose: np.ndarray  # x, y, phi (spatial arms: x, y, z, then R row-major: 12 columns)
+    tcp_velocity: np.ndarray  # dx, dy, dphi (spatial arms: dx, dy, dz, wx, wy, wz)
     contact_force: np.ndarray  # Fx, Fy
     penetration: np.ndarray  # (rows,)
     manipulability: np.ndarray  # exact sqrt(det(Jt Jt^T))
@@ -39,6 +44,21 @@ class Trajectory:
     @property
     def dof(self) -> int:
         return self.q.shape[1]
+
+    @property
+    def spatial(self) -> bool:
+        """A spatial arm's run: pose = position and R (12 columns)."""
+        return self.pose.shape[1] == len(SPATIAL_POSE)
+
+    @property
+    def position(self) -> np.ndarray:
+        """The TCP position: x, y (planar) or x, y, z (spatial)."""
+        return self.pose[:, :3] if self.spatial else self.pose[:, :2]
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """A spatial arm's tool orientation R, (rows, 3, 3)."""
+        return self.pose[:, 3:].reshape(-1, 3, 3)
 
     @property
     def tau_ext(self) -> np.ndarray:
@@ -67,8 +87,9 @@ class Trajectory:
         add("q", self.q)
         add("dq", self.dq)
         add("tau", self.tau)
-        add("", self.pose, ["x", "y", "phi"])
-        add("", self.tcp_velocity, ["dx", "dy", "dphi"])
+        spatial = self.spatial
+        add("", self.pose, list(SPATIAL_POSE) if spatial else ["x", "y", "phi"])
+        add("", self.tcp_velocity, list(SPATIAL_VELOCITY) if spatial else ["dx", "dy", "dphi"])
         add("tau_hat", self.tau_hat)
         add("tau_ext", self.tau_ext)
         add("tau_contact", self.tau_contact)

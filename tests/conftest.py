@@ -8,6 +8,20 @@ pytest`, from any directory).
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def spatial_bank(request, tmp_path_factory):
+    """The spatial arms (tests/spatial_helpers.Bank) generated once for every test module that uses them;
+    autouse, so that their generation starts with the session and overlaps the other tests (a session
+    without spatial tests starts nothing)."""
+    import spatial_helpers
+
+    bank = spatial_helpers.Bank.for_session(request.session, tmp_path_factory.mktemp("spatial"))
+    yield bank
+    bank.close()

@@ -9,13 +9,16 @@ depends only on the expression trees (never on hash order).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import sympy as sp
+from sympy.simplify.cse_main import tree_cse
 
+from ..spatial.program import fold_definitions
 from .dag import rebuild, symbols_in
 from .nan_guard import extra_guard_ops, guard_piecewise
+from .op_count import count_ops as fast_count_ops
 from .spec import FunctionSpec, ModuleSpec
 from .structure import restructure
 from .trig import joint_trig, libm_calls
@@ -32,6 +35,9 @@ class Lowered:
     ops: int  # sympy count_ops over temps + outputs
     calls: int = 0  # libm trig calls (sin and cos of one argument: one)
     trig: str = "direct"  # direct sin/cos of sums, or "joint" (per-joint sincos)
+    shared: bool = False  # a slice of a module-wide lowering (shared_lowering.py): temporaries keep its names
+    # the caches of that module-wide lowering, one dict for all its slices (its names mean the same in each)
+    caches: dict | None = field(default=None, compare=False, repr=False)
 
     def symbols_used(self) -> set[sp.Symbol]:
         """Every symbol the lowered body reads (inputs and parameters it needs)."""
@@ -54,9 +60,16 @@ class Lowered:
         return self.ops + LIBM_CALL_COST * self.calls
 
 
+_OPS: dict = {}  # expression -> its count: a function of the expression alone
+
+
 def expr_ops(expr) -> int:
-    """sympy count_ops, with each NaN guard counted as the multiplications it prints."""
-    return sp.count_ops(expr) + extra_guard_ops(expr)
+    """sympy count_ops (op_count.py: the same count, faster), with each NaN guard counted as the
+    multiplications it prints."""
+    known = _OPS.get(expr)
+    if known is None:
+        known = _OPS[expr] = fast_count_ops(expr) + extra_guard_ops(expr)
+    return known
 
 
 def count_ops(temps, outputs) -> int:
@@ -73,27 +86,46 @@ def count_printed_ops(temps, outputs) -> int:
     def as_literal(node):
         return sp.Float(node, 17) if node.is_Rational and not node.is_Integer else node
 
-    floated = [(sym, rebuild(v, as_literal, cache)) for sym, v in temps]
-    return count_ops(floated, [tuple(rebuild(sp.sympify(x), as_literal, cache) for x in out) for out in outputs])
+    def printed(expr):
+        known = _PRINTED_OPS.get(expr)
+        if known is None:
+            known = _PRINTED_OPS[expr] = expr_ops(rebuild(expr, as_literal, cache))
+        return known
+
+    return sum(printed(v) for _, v in temps) + sum(printed(sp.sympify(x)) for out in outputs for x in out)
 
 
-def joint_cse(outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = "direct") -> Lowered:
+_PRINTED_OPS: dict = {}  # expression -> count_printed_ops of it alone
+
+
+def joint_cse(
+    outputs: Sequence[Sequence[sp.Expr]], definitions=(), trig: str = "direct", search: str = "full"
+) -> Lowered:
     """CSE over every entry of every output at once.
 
     ``definitions`` are placeholders already bound to expressions (the joint
     trig terms); they go through the same CSE call and become temporaries,
     ordered so that each is defined before use, then everything is renamed
     _tmp0, _tmp1, ... in evaluation order.
+
+    ``search="repeats"`` keeps only CSE's tree pass (repeated subexpressions), not its search for
+    common parts of sums and products (opt_cse): for a program whose lines are already short
+    and named (a spatial chain's) that search costs most of the time and finds little.
     """
     definitions = list(definitions)
     flat = [expr for _, expr in definitions] + [x for out in outputs for x in out]
-    temps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_cse", cls=sp.Dummy, real=True), order="none")
+    symbols = sp.numbered_symbols("_cse", cls=sp.Dummy, real=True)
+    if search == "repeats":
+        temps, reduced = tree_cse(flat, symbols, opt_subs={}, order="none")
+    else:
+        temps, reduced = sp.cse(flat, symbols=symbols, order="none")
     bound = list(temps) + [(sym, red) for (sym, _), red in zip(definitions, reduced[: len(definitions)])]
     reduced = reduced[len(definitions) :]
     factored = CommonFactors()
     bound = [(sym, factored(expr)) for sym, expr in bound]
     reduced = [factored(sp.sympify(x)) for x in reduced]
     bound = bound + factored.temps
+    bound, reduced = _drop_aliases(bound, reduced)
     ordered = _dependency_order(_reachable(bound, reduced))
     names = {sym: sp.Symbol(f"_tmp{k}", real=True) for k, (sym, _) in enumerate(ordered)}
     temps = tuple((names[sym], expr.xreplace(names)) for sym, expr in ordered)
@@ -137,6 +169,22 @@ class CommonFactors:
         return sp.Add(*kept)
 
 
+def _drop_aliases(bound: list, roots: list) -> tuple[list, list]:
+    """A temporary that is only another symbol (two definitions CSE found equal) is replaced by it."""
+    alias: dict[sp.Symbol, sp.Expr] = {}
+    for sym, expr in bound:
+        if expr.is_Symbol:
+            alias[sym] = alias.get(expr, expr)
+    if not alias:
+        return bound, roots
+    cache: dict = {}
+
+    def swap(e):
+        return rebuild(sp.sympify(e), lambda node: alias.get(node, node), cache)
+
+    return [(sym, swap(expr)) for sym, expr in bound if sym not in alias], [swap(x) for x in roots]
+
+
 def _reachable(bound: list, roots: list) -> list:
     """The temporaries the outputs use, directly or through other temporaries."""
     table = dict(bound)
@@ -153,6 +201,7 @@ def _reachable(bound: list, roots: list) -> list:
 def _dependency_order(bound: list) -> list:
     """Stable topological order: each temporary after the ones it uses."""
     index = {sym: k for k, (sym, _) in enumerate(bound)}
+    table = dict(bound)
     deps = {sym: [d for d in symbols_in([expr]) if d in index] for sym, expr in bound}
     done, out = set(), []
 
@@ -162,7 +211,7 @@ def _dependency_order(bound: list) -> list:
         done.add(sym)
         for d in sorted(deps[sym], key=index.get):
             visit(d)
-        out.append((sym, dict(bound)[sym]))
+        out.append((sym, table[sym]))
 
     for sym, _ in bound:
         visit(sym)
@@ -177,6 +226,10 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False, trig: str | 
     trig = trig or fn.trig
     values_of = module.param_values
     params = set(values_of)
+    definitions = list(fn.definitions)
+    if fold and definitions:
+        # Fold the parameters into the program and propagate what becomes a number (derive/spatial/program.py).
+        definitions, values_of = fold_definitions(definitions, values_of)
     fold_cache: dict = {}  # shared across entries: they share subtrees
     guard_cache: dict = {}
     outputs = []
@@ -193,13 +246,14 @@ def lower(fn: FunctionSpec, module: ModuleSpec, fold: bool = False, trig: str | 
         )
         outputs.append(tuple(guard_piecewise(v, guard_cache) for v in values))
     if trig == "direct":
-        return joint_cse(outputs)
+        return joint_cse(outputs, definitions)
     if trig == "joint":
-        return lower_joint(outputs)
-    direct, joint = joint_cse(outputs), lower_joint(outputs)
+        return lower_joint(outputs, definitions)
+    direct, joint = joint_cse(outputs, definitions), lower_joint(outputs, definitions)
     return joint if joint.cost < direct.cost else direct
 
 
-def lower_joint(outputs) -> Lowered:
+def lower_joint(outputs, program=()) -> Lowered:
+    """The joint-trig form; a program's own intermediates (spatial chains) hold only single-joint trig."""
     rewritten, definitions = joint_trig(outputs)
-    return joint_cse(rewritten, definitions, trig="joint")
+    return joint_cse(rewritten, list(program) + list(definitions), trig="joint")

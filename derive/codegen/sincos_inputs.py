@@ -33,9 +33,13 @@ from .trig import libm_calls
 # controller added there gets one without an edit here.
 MODEL_TERMS = (
     "fk",
+    "fk_quaternion",  # this and the next three: spatial chains only
     "jacobian",
+    "jacobian_tool",
     "fk_jacobian",
+    "jacobian_dot_times_dq",
     "forward_dynamics",
+    "inverse_dynamics",
     "mass_matrix",
     "coriolis_matrix",
     "coriolis_torque",
@@ -106,25 +110,52 @@ def substitute_joint_trig(lowered: Lowered, joints, sines, cosines) -> Lowered:
     for q, s, c in zip(joints, sines, cosines):
         table[sp.sin(q)] = s
         table[sp.cos(q)] = c
-    cache: dict = {}
+    if lowered.shared:
+        temps, outputs = _substitute_shared(lowered, table, ("sincos", tuple(joints), tuple(sines), tuple(cosines)))
+    else:
+
+        def swap(expr):
+            return rebuild(sp.sympify(expr), lambda node: table.get(node, node), {})
+
+        alias: dict[sp.Symbol, sp.Expr] = {}
+        kept = []
+        for sym, expr in lowered.temps:
+            new = swap(expr)
+            if new.is_Symbol:
+                alias[sym] = alias.get(new, new)
+            else:
+                kept.append((sym, new))
+        names = {sym: sp.Symbol(f"_tmp{k}", real=True) for k, (sym, _) in enumerate(kept)}
+        rename = {**alias, **names}
+        temps = tuple((names[sym], expr.xreplace(rename) if rename else expr) for sym, expr in kept)
+        outputs = tuple(tuple(swap(x).xreplace(rename) if rename else swap(x) for x in out) for out in lowered.outputs)
+    calls = libm_calls([e for _, e in temps] + [x for out in outputs for x in out])
+    return Lowered(
+        temps, outputs, count_ops(temps, outputs), calls, TRIG_FORM, shared=lowered.shared, caches=lowered.caches
+    )
+
+
+def _substitute_shared(lowered: Lowered, table: dict, key: tuple):
+    """The swap for a slice of one shared lowering: module-wide names are kept (lines shared by many
+    functions print once), and a temporary that is only a joint's sin or cos is replaced by the input
+    symbol wherever it is read. Both are facts of the expressions alone, so one cache and one alias table
+    serve every slice (each slice is closed under dependencies, so a temporary's aliases are known before
+    it is read)."""
+    assert lowered.caches is not None, "a shared slice carries its lowering's caches (shared_lowering.py)"
+    cache, alias = lowered.caches.setdefault(key, ({}, {}))
 
     def swap(expr):
-        return rebuild(sp.sympify(expr), lambda node: table.get(node, node), cache)
+        return rebuild(sp.sympify(expr), lambda node: table.get(node) or alias.get(node, node), cache)
 
-    alias: dict[sp.Symbol, sp.Expr] = {}
     kept = []
     for sym, expr in lowered.temps:
         new = swap(expr)
         if new.is_Symbol:
-            alias[sym] = alias.get(new, new)
+            alias[sym] = new
         else:
             kept.append((sym, new))
-    names = {sym: sp.Symbol(f"_tmp{k}", real=True) for k, (sym, _) in enumerate(kept)}
-    rename = {**alias, **names}
-    temps = tuple((names[sym], expr.xreplace(rename)) for sym, expr in kept)
-    outputs = tuple(tuple(swap(x).xreplace(rename) for x in out) for out in lowered.outputs)
-    calls = libm_calls([e for _, e in temps] + [x for out in outputs for x in out])
-    return Lowered(temps, outputs, count_ops(temps, outputs), calls, TRIG_FORM)
+    outputs = tuple(tuple(swap(x) for x in out) for out in lowered.outputs)
+    return tuple(kept), outputs
 
 
 def lower_sincos(

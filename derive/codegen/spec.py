@@ -73,6 +73,9 @@ class FunctionSpec:
     task: tuple[str, tuple[str, ...]] | None = None
     # The trig form the lowering must use ("direct", "joint"); None: the cheaper one (cse.lower).
     trig: str | None = None
+    # Named intermediates the outputs are written in (a spatial chain's recursive program,
+    # derive/spatial/program.py), in evaluation order; lowered with the outputs, unused ones dropped.
+    definitions: tuple[tuple[sp.Symbol, sp.Expr], ...] = field(default=(), repr=False)
 
     def input(self, name: str) -> Arg:
         return next(a for a in self.inputs if a.name == name)
@@ -118,6 +121,14 @@ class ModuleSpec:
             ("inertia", "link inertias about the centre of mass I_i (kg m^2)"),
         )
     )
+    gravity_axis: str = "-y"  # the base-frame direction gravity g0 acts along
+    # The program every function's definitions are slices of (a spatial chain's), lowered once per build
+    # (shared_lowering.py); empty for planar arms.
+    program: tuple[tuple[sp.Symbol, sp.Expr], ...] = field(default=(), repr=False)
+
+    @property
+    def gravity_doc(self) -> str:
+        return f"g0, along {self.gravity_axis} (m/s^2)"
 
     @property
     def param_values(self) -> dict[sp.Symbol, sp.Rational]:
@@ -563,8 +574,8 @@ def build_spec(model: Model, robot: Robot) -> ModuleSpec:
         dq=tuple(s.dq),
         identification=ident,
     )
-    _check_inputs_cover_outputs(module)
-    _check_controller_tasks(module)
+    check_inputs_cover_outputs(module)
+    check_controller_tasks(module)
     return module
 
 
@@ -647,7 +658,7 @@ def _add_regressors(add, model: Model, ident: Identification, q: Arg, dq: Arg) -
     )
 
 
-def _check_controller_tasks(module: ModuleSpec) -> None:
+def check_controller_tasks(module: ModuleSpec) -> None:
     """A controller's task part names a function whose inputs are among the controller's."""
     by_name = {fn.name: fn for fn in module.functions}
     for fn in module.functions:
@@ -666,11 +677,19 @@ def _check_controller_tasks(module: ModuleSpec) -> None:
             )
 
 
-def _check_inputs_cover_outputs(module: ModuleSpec) -> None:
+def check_inputs_cover_outputs(module: ModuleSpec) -> None:
     """Every symbol an output uses must be an input or a robot parameter."""
     params = {f.symbol for f in module.params}
     for fn in module.functions:
         known = params | {sym for arg in fn.inputs for sym in arg.values}
+        for sym, expr in fn.definitions:
+            missing = symbols_in([expr]) - known
+            if missing:
+                names = ", ".join(sorted(str(m) for m in missing))
+                raise ValueError(
+                    f"spec: {fn.name}: intermediate {sym} uses {names}, defined neither before nor as input"
+                )
+            known.add(sym)
         for arg in fn.outputs:
             missing = symbols_in(arg.values) - known
             if missing:

@@ -1,4 +1,5 @@
-/* Closed-loop fixed-step RK4 simulation over a generated arm model; see sim_loop.h.
+/* Closed-loop fixed-step RK4 simulation over a generated arm model (planar, or spatial with
+ * -DSIM_SPATIAL); see sim_loop.h.
  *
  * The loop calls the generated *_sc entry points, which take the joint sines
  * and cosines as inputs: libm computes them at the state every
@@ -41,6 +42,19 @@ _Static_assert(sizeof(real_t) == sizeof(double), "build the generated code with 
 int sim_dof(void) { return N; }
 int sim_param_count(void) { return API(PARAM_COUNT); }
 
+/* A spatial arm's pose is position and R (12 values), its TCP velocity [v; omega] (6). */
+#ifdef SIM_SPATIAL
+#define SIM_POSE_SIZE 12
+#define SIM_VELOCITY_SIZE 6
+int sim_spatial(void) { return 1; }
+#else
+#define SIM_POSE_SIZE 3
+#define SIM_VELOCITY_SIZE 3
+int sim_spatial(void) { return 0; }
+#endif
+int sim_pose_size(void) { return SIM_POSE_SIZE; }
+int sim_velocity_size(void) { return SIM_VELOCITY_SIZE; }
+
 /* Controller codes by name, SIM_CODE_<name>, from the robot's table. */
 enum {
     SIM_CODE_none = 0,
@@ -54,13 +68,13 @@ enum {
  * input missing here does not compile ("law_inputs has no member named ..."). */
 typedef struct {
     const double *q, *dq;
-    const double *q_d, *K_p, *K_d, *x_d, *K, *D, *D_null, *b;
+    const double *q_d, *K_p, *K_d, *x_d, *R_d, *K, *D, *D_null, *b;
     double k_s, m_threshold, eps, lam;
 } law_inputs;
 
 static law_inputs inputs_of(const sim_config *c)
 {
-    law_inputs in = {NULL, NULL, c->q_d, c->K_p, c->K_d, c->x_d, c->K, c->D, c->D_null, c->friction,
+    law_inputs in = {NULL, NULL, c->q_d, c->K_p, c->K_d, c->x_d, c->R_d, c->K, c->D, c->D_null, c->friction,
                      c->k_s, c->m_threshold, c->eps, c->lam};
     return in;
 }
@@ -168,7 +182,7 @@ static void params_from_array(const double *a, params_t *p)
 }
 
 /* Zero for any law input: an input of the task tables' zero lists is set to it. */
-static const double ZEROS[N * N > 4 ? N * N : 4];
+static const double ZEROS[N * N > 36 ? N * N : 36];
 static void zero_array(const double **v) { *v = ZEROS; }
 static void zero_scalar(double *v) { *v = 0.0; }
 #define SIM_ZERO_INPUT(in, arg) _Generic(&(in).arg, const double **: zero_array, double *: zero_scalar)(&(in).arg);
@@ -194,6 +208,12 @@ typedef struct {
 static void angle_terms(const sim_config *c, const model_build *m, const params_t *p, const double *q,
                         stage_angles *a)
 {
+#ifdef SIM_SPATIAL
+    /* No wall for a spatial arm (check_config refuses one): free space. */
+    (void)c, (void)m, (void)p, (void)q;
+    a->depth = a->spring = 0.0;
+    for (int j = 0; j < N; ++j) a->normal_jac[j] = 0.0;
+#else
     if (!c->wall_enabled) return;
     /* Pose and Jacobian in one call: J shares the pose's terms. */
     double pose[3], jac[3 * N];
@@ -201,6 +221,7 @@ static void angle_terms(const sim_config *c, const model_build *m, const params_
     a->depth = -((pose[0] - c->wall_point[0]) * c->wall_normal[0] + (pose[1] - c->wall_point[1]) * c->wall_normal[1]);
     a->spring = c->wall_stiffness * a->depth;
     for (int j = 0; j < N; ++j) a->normal_jac[j] = jac[j] * c->wall_normal[0] + jac[N + j] * c->wall_normal[1];
+#endif
 }
 
 /* Wall contact: one-sided spring-damper on the penetration depth d along the
@@ -366,6 +387,12 @@ static int check_config(const sim_config *c, const sim_record *r, char *message,
                      API(CONTROLLER_COUNT) - 1);
         return SIM_BAD_CONFIG;
     }
+#ifdef SIM_SPATIAL
+    if (c->wall_enabled) {
+        if (message && len) snprintf(message, len, "config: the wall is for planar arms only (this is a spatial arm)");
+        return SIM_BAD_CONFIG;
+    }
+#endif
     if ((input = missing_input(c)) != NULL) {
         if (message && len)
             snprintf(message, len, "config: %s needs its input %s%s, not given", CONTROLLER_NAMES[c->controller],
@@ -462,6 +489,9 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
         !r->penetration || !r->manipulability)
         return SIM_BAD_CONFIG;
     if (c->controller < 0 || c->controller >= API(CONTROLLER_COUNT) || missing_input(c)) return SIM_BAD_CONFIG;
+#ifdef SIM_SPATIAL
+    if (c->wall_enabled) return SIM_BAD_CONFIG;
+#endif
     params_from_array(c->params, &p);
     /* The task part's inputs: the controller's, those of its zero list set to zero. */
     law_inputs task_in = inputs_of(c);
@@ -497,8 +527,12 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
         angle_terms(c, &PARAM_BUILD, &p, q, &aq);
         r->penetration[k] = plant_torques(c, &aq, dq, r->tau_friction + k * N, r->tau_contact + k * N,
                                           r->contact_force + 2 * k);
-        GEN(fk)(q, &p, r->pose + 3 * k);
-        GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + 3 * k);
+#ifdef SIM_SPATIAL
+        GEN(fk)(q, &p, r->pose + SIM_POSE_SIZE * k, r->pose + SIM_POSE_SIZE * k + 3);
+#else
+        GEN(fk)(q, &p, r->pose + SIM_POSE_SIZE * k);
+#endif
+        GEN(tcp_velocity)(q, dq, &p, r->tcp_velocity + SIM_VELOCITY_SIZE * k);
         GEN(manipulability)(q, &p, r->manipulability + 2 * k);
         /* The report's 3-link measure, where the spec generated it (sim/build.py passes
          * -DSIM_HAS_<fn> for every function of the manifest). */

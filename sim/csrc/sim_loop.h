@@ -1,4 +1,4 @@
-/* Closed-loop fixed-step simulation of a generated planar arm (hand-written).
+/* Closed-loop fixed-step simulation of a generated arm, planar or spatial (hand-written).
  *
  * Every model term, control law and the observer come from the generated
  * code (docs/c_api.md); this file only adds the plant's own terms - joint
@@ -13,6 +13,11 @@
  * interface below has no size and no controller code in it, so Python reads
  * the joint count from sim_dof() and the codes from api/<name>.json (the
  * same table; sim_controller_name/_inputs expose the loop's view of it).
+ *
+ * A spatial arm (a URDF chain; sim/build.py adds -DSIM_SPATIAL) has a 3-D
+ * task: x_d is the tool position (3), R_d its orientation (3 x 3), K and D
+ * are 6 x 6 on [position; orientation], the pose record is position and R
+ * (12) and the TCP velocity [v; omega] (6); the wall is planar-only.
  */
 #ifndef SIM_LOOP_H
 #define SIM_LOOP_H
@@ -38,13 +43,14 @@ typedef struct {
      * name (friction: the input b); sim_run refuses a NULL one the selected law takes. */
     const double *q_d;         /* n       joint target */
     const double *K_p, *K_d;   /* n*n     joint gains (row-major) */
-    const double *x_d;         /* 2       TCP target */
-    const double *K, *D;       /* 4       Cartesian gains */
+    const double *x_d;         /* 2       TCP target (spatial: 3, the tool position) */
+    const double *R_d;         /* 9       spatial arms: the tool's target orientation, row-major (planar: unused) */
+    const double *K, *D;       /* 4       Cartesian gains (spatial: 36, 6 x 6 on [position; orientation]) */
     const double *D_null;      /* n*n     nullspace damping */
     double k_s, m_threshold, eps, lam; /* singularity avoidance, regularisers */
     const double *friction;    /* n       b: the joint friction a law compensates */
     const double *K_I;         /* n*n observer gain, or NULL for no observer */
-    int wall_enabled;
+    int wall_enabled;          /* planar arms only: a spatial build refuses it (SIM_BAD_CONFIG) */
     double wall_point[2], wall_normal[2]; /* free space: (x - point) . normal >= 0; unit normal */
     double wall_stiffness, wall_damping;  /* N/m, N s/m */
     const double *noise_q, *noise_dq;     /* (n_steps + 1) * n samples added to the measurement, or NULL */
@@ -66,8 +72,8 @@ typedef struct {
                                       cartesian_impedance; operational_space_control: D_null = 0); = tau otherwise */
     double *tau_contact;       /* n  J^T F of the wall at the true state */
     double *tau_friction;      /* n  -D dq */
-    double *pose;              /* 3  x, y, phi of the TCP */
-    double *tcp_velocity;      /* 3  J dq */
+    double *pose;              /* sim_pose_size(): x, y, phi of the TCP (spatial: 12, position then R row-major) */
+    double *tcp_velocity;      /* sim_velocity_size(): J dq (planar 3; spatial 6, [v; omega] in the base frame) */
     double *contact_force;     /* 2  F of the wall */
     double *penetration;       /* 1  depth behind the wall (m), 0 in free space */
     double *manipulability;    /* 2  exact sqrt(det(Jt Jt^T)), report l1 l2 |sin q2| (NaN where not generated) */
@@ -75,6 +81,9 @@ typedef struct {
 
 int sim_dof(void);
 int sim_param_count(void);      /* length of sim_config.params */
+int sim_spatial(void);          /* 1: built for a spatial arm (SIM_SPATIAL), 0: planar */
+int sim_pose_size(void);        /* columns of sim_record.pose: 3 planar, 12 spatial */
+int sim_velocity_size(void);    /* columns of sim_record.tcp_velocity: 3 planar, 6 spatial */
 
 /* The controller table the loop was compiled with: codes 0 .. count - 1; the
  * name of a code and its inputs in call order, space-separated ("" for none;

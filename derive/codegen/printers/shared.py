@@ -13,6 +13,17 @@ from .literals import real_literal
 
 
 class SharedPrinting:
+    def doprint(self, expr, assign_to=None):
+        """The base printer's text, memoised by expression: a spatial chain's functions share
+        thousands of lines under the same names (codegen/shared_lowering.py)."""
+        if assign_to is not None:
+            return super().doprint(expr, assign_to)
+        memo = self.__dict__.setdefault("_printed", {})
+        text = memo.get(expr)
+        if text is None:
+            text = memo[expr] = super().doprint(expr)
+        return text
+
     def _literal(self, value) -> str:
         text = real_literal(value)
         return f"({text})" if text.startswith("-") else text

@@ -71,7 +71,7 @@ def param_layout(module: ModuleSpec) -> list[dict]:
     groups: dict[str, list] = {}
     for f in module.params:
         groups.setdefault(f.group, []).append(f)
-    docs = dict(module.param_groups) | {"gravity": "g0, along -y (m/s^2)"}
+    docs = dict(module.param_groups) | {"gravity": module.gravity_doc}
     out, offset = [], 0
     for group, fields in groups.items():
         scalar = fields[0].index is None

@@ -291,7 +291,7 @@ def context(module: ModuleSpec, lowered: dict[str, tuple[Lowered, Lowered]]) -> 
         "source": module.source,
         "dof": str(n),
         "param_fields": [f"{cp.real} {group}[{n}];   /* {doc} */" for group, doc in module.param_groups]
-        + [f"{cp.real} gravity;     /* g0 (m/s^2), along -y */"],
+        + [f"{cp.real} gravity;     /* g0 (m/s^2), along {module.gravity_axis} */"],
         "param_defaults": defaults,
         "state_fields": [
             f"{cp.real} sigma[{n}];    /* p(0) + integral of (tau + C^T dq - g + tau_hat) dt (N m s) */",
