@@ -290,8 +290,8 @@ def build_suite(out: Path, opt: list[str], sleef: bool, symforce: bool, casadi: 
 # --- running -------------------------------------------------------------------------------------------------
 
 
-def callgrind_count(exe: Path, ident: str, states: int) -> float:
-    """Instructions per call of contender ident (callgrind, inside suite_count_loop only)."""
+def callgrind_count(exe: Path, ident: str, states: int, loop: str = "suite_count_loop") -> float:
+    """Instructions per call of contender ident (callgrind, inside the program's counting loop only)."""
     with tempfile.TemporaryDirectory() as tmp:
         f = Path(tmp) / "cg.out"
         run(
@@ -300,7 +300,7 @@ def callgrind_count(exe: Path, ident: str, states: int) -> float:
                 "--tool=callgrind",
                 f"--callgrind-out-file={f}",
                 "--collect-atstart=no",
-                "--toggle-collect=suite_count_loop",
+                f"--toggle-collect={loop}",
                 str(exe),
                 "count",
                 ident,

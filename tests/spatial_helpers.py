@@ -368,6 +368,18 @@ class PinocchioArm:
         )
 
 
+# ------------------------------------------------------------------ integrating
+
+
+def rk4_step(acceleration, q, dq, dt: float):
+    """One classical RK4 step of (q, dq) with ddq = acceleration(q, dq) (batched rows)."""
+    k1q, k1v = dq, acceleration(q, dq)
+    k2q, k2v = dq + dt / 2 * k1v, acceleration(q + dt / 2 * k1q, dq + dt / 2 * k1v)
+    k3q, k3v = dq + dt / 2 * k2v, acceleration(q + dt / 2 * k2q, dq + dt / 2 * k2v)
+    k4q, k4v = dq + dt * k3v, acceleration(q + dt * k3q, dq + dt * k3v)
+    return q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q), dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+
+
 # ------------------------------------------------------------------ comparing
 
 

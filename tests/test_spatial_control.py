@@ -330,12 +330,7 @@ def test_observer_recovers_a_constant_external_torque(arm):
     for _ in range(steps):
         tau = t.joint_pd(q, dq, q_d, k_p, k_d)
         sigma, hat = t.observer_step(q, dq, tau, k_i, dt, sigma, hat)
-        k1x, k1v = dq, accel(q, dq, tau)
-        k2x, k2v = dq + dt / 2 * k1v, accel(q + dt / 2 * k1x, dq + dt / 2 * k1v, tau)
-        k3x, k3v = dq + dt / 2 * k2v, accel(q + dt / 2 * k2x, dq + dt / 2 * k2v, tau)
-        k4x, k4v = dq + dt * k3v, accel(q + dt * k3x, dq + dt * k3v, tau)
-        q = q + dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
-        dq = dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        q, dq = sh.rk4_step(lambda x, v, held=tau: accel(x, v, held), q, dq, dt)
     err = np.abs(hat - tau_ext).max() / np.abs(tau_ext).max()
     assert err < 1e-2, f"{arm.key}: observer estimate off by {err:.3g} of |tau_ext| after 1 s: {hat[0]} vs {tau_ext[0]}"
 

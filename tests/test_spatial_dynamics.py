@@ -395,12 +395,7 @@ ENERGY_TOL = 5e-5  # relative to the energy scale; see the test's docstring
 
 def _rk4(f, x, v, dt, steps):
     for _ in range(steps):
-        k1x, k1v = v, f(x, v)
-        k2x, k2v = v + dt / 2 * k1v, f(x + dt / 2 * k1x, v + dt / 2 * k1v)
-        k3x, k3v = v + dt / 2 * k2v, f(x + dt / 2 * k2x, v + dt / 2 * k2v)
-        k4x, k4v = v + dt * k3v, f(x + dt * k3x, v + dt * k3v)
-        x = x + dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
-        v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        x, v = sh.rk4_step(f, x, v, dt)
     return x, v
 
 

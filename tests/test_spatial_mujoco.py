@@ -38,6 +38,7 @@ if str(TESTS) not in sys.path:
     sys.path.insert(0, str(TESTS))
 
 import urdf_helpers  # noqa: E402
+from spatial_helpers import rk4_step  # noqa: E402
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -97,12 +98,7 @@ def rk4(acceleration, q0: np.ndarray, dq0: np.ndarray, steps: int = STEPS, dt: f
     q, dq = np.array(q0, dtype=float), np.array(dq0, dtype=float)
     qs, dqs = [q], [dq]
     for _ in range(steps):
-        k1q, k1v = dq, acceleration(q, dq)
-        k2q, k2v = dq + dt / 2 * k1v, acceleration(q + dt / 2 * k1q, dq + dt / 2 * k1v)
-        k3q, k3v = dq + dt / 2 * k2v, acceleration(q + dt / 2 * k2q, dq + dt / 2 * k2v)
-        k4q, k4v = dq + dt * k3v, acceleration(q + dt * k3q, dq + dt * k3v)
-        q = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        dq = dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        q, dq = rk4_step(acceleration, q, dq, dt)
         qs.append(q)
         dqs.append(dq)
     return np.array(qs), np.array(dqs)

@@ -34,7 +34,6 @@ import statistics
 import subprocess
 import sys
 import sysconfig
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -361,25 +360,8 @@ def build_program(out: Path, name: str, gen: Path, dof: int, sleef: bool, pin_ob
 
 
 def callgrind_count(exe: Path, ident: str, states: int) -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        f = Path(tmp) / "cg.out"
-        suite.run(
-            [
-                "valgrind",
-                "--tool=callgrind",
-                f"--callgrind-out-file={f}",
-                "--collect-atstart=no",
-                "--toggle-collect=sp_count_loop",
-                str(exe),
-                "count",
-                ident,
-                str(states),
-            ]
-        )
-        for line in f.read_text().splitlines():
-            if line.startswith(("totals:", "summary:")):
-                return int(line.split()[1]) / states
-    raise RuntimeError(f"callgrind wrote no totals for {ident}")
+    """Instructions per call of contender ident (suite.callgrind_count, inside sp_count_loop only)."""
+    return suite.callgrind_count(exe, ident, states, loop="sp_count_loop")
 
 
 def exe_id(row: dict) -> str:
