@@ -1,11 +1,14 @@
-"""python -m derive [--robot FILE] [--out DIR] [--force]: validate a robot file,
+"""python -m derive [--robot FILE] [--out DIR] [--functions F,G,...] [--force]: validate a robot file,
 derive its model and generate C, numpy and CasADi code into DIR, in one
 transaction that replaces or removes only the files of this robot's manifest
 (DIR/.armgen/derive-<name>.json; see armgen/output.py): a failed run leaves DIR
 as it was. DIR is checked before the derivation starts. Defaults regenerate the
 report's arm into generated/. With --robot and no --out it only validates and
 derives (printing the stage times), so trying another robot file never
-overwrites the checked-in code."""
+overwrites the checked-in code. --functions emits only the named functions
+(e.g. for firmware that embeds one controller): every target (C, numpy, CasADi,
+bindings, manifest) reads the same reduced spec, and the lowering does only
+their work."""
 
 from __future__ import annotations
 
@@ -61,6 +64,17 @@ def main(argv=None, prog: str = "python -m derive") -> int:
         "replaced or removed",
     )
     ap.add_argument(
+        "--functions",
+        default=None,
+        metavar="F,G,...",
+        help="emit only these functions (comma-separated spec names, e.g. "
+        "fk,mass_matrix,gravity_torque,cartesian_impedance,observer_step); each one's _sc and batch entries "
+        'follow it, and what its emission needs is added and listed in the manifest\'s "selection": a '
+        "controller's task function (complete_control's cartesian_impedance) and both observer functions "
+        "(observer_init with observer_step). An unknown name is refused (exit 2, nothing written) with the "
+        "valid names. Default: every function",
+    )
+    ap.add_argument(
         "--allow-slow",
         action="store_true",
         help="run even when the estimated time is over 10 minutes (docs/derivation_cost.md)",
@@ -107,8 +121,9 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     what = "joints" if spatial else "links"
     print(f"robot {robot.name}: {robot.dof} {what} from {robot.source}")
     log = lambda name, dt: print(f"  {name:<16s}{dt * 1e3:9.1f} ms", flush=True)  # noqa: E731
+    selected = None if args.functions is None else args.functions.split(",")
     t0 = time.perf_counter()
-    if args.out is None:
+    if args.out is None and selected is None:
         if isinstance(robot, Chain):
             derive_spatial(robot, log=log)
         else:
@@ -116,11 +131,23 @@ def main(argv=None, prog: str = "python -m derive") -> int:
         print(f"  {'total':<16s}{(time.perf_counter() - t0) * 1e3:9.1f} ms")
         print("derived only; pass --out DIR to generate code")
         return 0
-    from .codegen.generate import generate
+    from .codegen.generate import build_module, emit
+    from .codegen.spec import SelectionError
 
-    assert folder is not None
     try:
-        generate(robot, folder, log=log)
+        module = build_module(robot, log=log, functions=selected)
+    except SelectionError as exc:
+        print(f"error: --functions: {exc}", file=sys.stderr)
+        return 2
+    if module.selection is not None:
+        added = "".join(f"; added {name}: {why}" for name, why in module.selection.added)
+        print(f"  functions: {', '.join(fn.name for fn in module.functions)}{added}")
+    if folder is None:
+        print(f"  {'total':<16s}{(time.perf_counter() - t0) * 1e3:9.1f} ms")
+        print("derived only; pass --out DIR to generate code")
+        return 0
+    try:
+        emit(module, folder, log=log)
     except OutputError as exc:  # e.g. a file of another robot where ours would go
         print(f"error: {exc}", file=sys.stderr)
         return 2

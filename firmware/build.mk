@@ -5,7 +5,8 @@
 # Inputs (make variables):
 #   FW_SRC       this folder (the driver's C, the linker script, the plugin)
 #   FW_BUILD     the build folder: nothing outside it is written
-#   FW_ROBOT     the robot's C name; FW_ROBOT_FILE its robot file
+#   FW_ROBOT     the robot's C name; FW_ROBOT_FILE its robot file (a spatial arm's URDF, with FW_ROBOT_FLAGS
+#                the python -m derive flags that chose its chain: --tip, --lock, ...; empty for a planar arm)
 #   FW_GEN_DIR   the generated C (DIR/c); FW_API its manifest (default DIR/api/<robot>.json)
 #   FW_SCENARIO  the recorded run (a scenario with the momentum observer); FW_MAX_STEPS its rows
 #   PY           the Python that runs armgen
@@ -19,6 +20,7 @@ FW_MACRO = $(shell echo '$(FW_ROBOT)' | tr a-z A-Z)
 FW_GEN_ROOT = $(patsubst %/c,%,$(FW_GEN_DIR))
 FW_API ?= $(FW_GEN_ROOT)/api/$(FW_ROBOT).json
 FW_ROBOT_FILE ?= $(ROBOT)
+FW_ROBOT_FLAGS ?=
 
 ARM_CC ?= arm-none-eabi-gcc
 HOST_CC ?= gcc
@@ -55,7 +57,8 @@ FW_HOST_REF := $(FW_BUILD)/host/reference
 firmware-build: $(FW_ELVES) $(FW_CLOSURES) $(FW_SELFTESTS) $(FW_PLUGIN) $(FW_HOST_REF)
 
 firmware: firmware-build
-	$(PY) -m firmware.check --build $(FW_BUILD) --robot $(FW_ROBOT_FILE) --api $(FW_API) --timeout $(FW_QEMU_TIMEOUT)
+	$(PY) -m firmware.check --build $(FW_BUILD) --robot $(FW_ROBOT_FILE) $(FW_ROBOT_FLAGS) --api $(FW_API) \
+	    --timeout $(FW_QEMU_TIMEOUT)
 
 # ---------------------------------------------------------------- recording
 # The scenario's run (by default Task 10's wall), simulated on the host, recorded for the target

@@ -1,4 +1,5 @@
 """python -m firmware.check --build build/firmware --robot robots/planar3.yaml --api generated/api/arm3.json
+(a URDF --robot with the python -m derive flags that chose its chain: --tip, --lock, --base, --name, --gravity)
 
 The whole `make firmware` check, on what `make firmware-build` produced:
 1. the counting plugin counts known instruction streams exactly, and a
@@ -40,7 +41,7 @@ from .linkmap import LinkMapError, read_link_map, runtime_text_ranges
 from .outputs import DriverOutput, OutputError, parse_driver_output
 from .qemu_run import DEFAULT_TIMEOUT, FirmwareRunError, run_firmware
 from .record_inputs import Recording, RecordingError, load_manifest, load_recording
-from .rounding_bound import LabelBound, bound_driver_outputs, lowered_body
+from .rounding_bound import LabelBound, RobotSource, bound_driver_outputs, lowered_body, robot_of
 
 VARIANTS = {"params": False, "folded": True}  # name -> parameters folded in
 FAULT_STATUS = 3  # firmware/fw_exit_codes.h FW_EXIT_FAULT
@@ -119,7 +120,7 @@ def printed_op_counts(header: Path) -> dict[str, tuple[int, int]]:
     return counts
 
 
-def body_problems(api: dict, api_path: Path, robot_path: str, recording: Recording) -> list[str]:
+def body_problems(api: dict, api_path: Path, robot_path: str | RobotSource, recording: Recording) -> list[str]:
     """Bodies the bound evaluates whose op counts differ from the compiled C's header comment."""
     header = Path(api_path).parent.parent / api["files"]["c_header"]
     printed = printed_op_counts(header)
@@ -143,7 +144,7 @@ def body_problems(api: dict, api_path: Path, robot_path: str, recording: Recordi
 
 
 def run_variant(
-    build: Path, variant: str, robot_path: str, host: DriverOutput, recording: Recording, timeout: float
+    build: Path, variant: str, robot_path: str | RobotSource, host: DriverOutput, recording: Recording, timeout: float
 ) -> VariantRun:
     vdir = build / variant
     ranges = runtime_text_ranges(read_link_map(vdir / "firmware.map"))
@@ -196,6 +197,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m firmware.check", description=__doc__.splitlines()[0])
     ap.add_argument("--build", type=Path, default=Path("build/firmware"))
     ap.add_argument("--robot", default="robots/planar3.yaml", help="robot file the generated C was made from")
+    urdf = ap.add_argument_group("a URDF --robot: the python -m derive flags that chose its chain")
+    for flag in ("base", "tip", "name", "gravity"):
+        urdf.add_argument(f"--{flag}", default=None)
+    urdf.add_argument("--lock", default="", help="comma-separated joints held at 0")
     ap.add_argument(
         "--api",
         type=Path,
@@ -213,11 +218,16 @@ def main(argv=None) -> int:
     try:
         problems = plugin_selftest(args.build, args.timeout)
         recording = load_recording(args.build / "recording" / "recording.npz")
-        problems += body_problems(load_manifest(args.api), args.api, args.robot, recording)
+        api = load_manifest(args.api)
+        urdf_args = {k: getattr(args, k) for k in ("base", "tip", "name", "gravity") if getattr(args, k) is not None}
+        urdf_args["lock"] = tuple(x.strip() for x in args.lock.split(",") if x.strip())
+        # the spec the C was printed from: the robot file, a URDF's chain, and the manifest's --functions
+        robot = robot_of(args.robot, urdf_args, api)
+        problems += body_problems(api, args.api, robot, recording)
         host = run_host(args.build, args.timeout)
         loop_problems, loop_dev = closed_loop_problems(host, recording)
         problems += loop_problems
-        results = {v: run_variant(args.build, v, args.robot, host, recording, args.timeout) for v in VARIANTS}
+        results = {v: run_variant(args.build, v, robot, host, recording, args.timeout) for v in VARIANTS}
     except (FirmwareRunError, OutputError, RecordingError, LinkMapError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

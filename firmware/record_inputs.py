@@ -221,14 +221,17 @@ def scenario_values(
     if sc.observer_gain is None:
         raise RecordingError(scenario_path, "observer.K_I", "missing: the firmware runs the momentum observer")
     values: dict[str, np.ndarray] = {}
-    for name in ("q_d", "x_d", "K_p", "K_d", "K", "D", "D_null", "k_s", "m_threshold", "eps", "lam"):
-        value = getattr(c, name, None)
-        if value is not None and not isinstance(value, (np.ndarray, float, int)):
-            continue  # a design (e.g. a K_d damping ratio), not a value
-        if value is not None:
-            values[name] = np.asarray(value, float)
-    if "x_d" not in values and "q_d" in values:
-        values["x_d"] = _fk_xy(sc.robot, c.q_d)
+    if sc.spatial:
+        values = _resolved_values(sc, generated)
+    else:
+        for name in ("q_d", "x_d", "K_p", "K_d", "K", "D", "D_null", "k_s", "m_threshold", "eps", "lam"):
+            value = getattr(c, name, None)
+            if value is not None and not isinstance(value, (np.ndarray, float, int)):
+                continue  # a design (e.g. a K_d damping ratio), not a value
+            if value is not None:
+                values[name] = np.asarray(value, float)
+        if "x_d" not in values and "q_d" in values:
+            values["x_d"] = _fk_xy(sc.robot, c.q_d)
     # no nullspace damping given: zero (cartesian_impedance is complete_control with D_null = 0, k_s = 0)
     values.setdefault("D_null", np.zeros((n, n)))
     values["K_I"] = np.asarray(sc.observer_gain, float)
@@ -242,6 +245,28 @@ def scenario_values(
 
 # Values of every row (from the trajectory; dt from the kept rows' times).
 TRAJECTORY = ("q", "dq", "tau", "dt")
+# A spatial arm's controller inputs, as the simulator resolved them (sim.gains.resolve): a joint
+# target's tool pose x_d, R_d = FK(q_d) and K_d designs from the generated code the run used.
+SPATIAL_INPUTS = ("q_d", "x_d", "R_d", "K_p", "K_d", "K", "D", "D_null", "k_s", "m_threshold", "eps", "lam")
+
+
+def _resolved_values(sc, generated: Path | None) -> dict[str, np.ndarray]:
+    """The controller's inputs of a spatial scenario, resolved as the simulator resolves them for its run
+    (the same generated functions: the values the recorded loop ran with)."""
+    from sim.gains import resolve
+    from sim.model import generated_model
+    from sim.scenario import ScenarioError
+
+    try:
+        gains = resolve(sc, generated_model(sc.robot, generated))
+    except ScenarioError as exc:  # e.g. a K_d design that fails at q0: FILE: FIELD: PROBLEM already
+        raise ScenarioInputError(str(exc)) from None
+    values = {}
+    for name in SPATIAL_INPUTS:
+        value = getattr(gains, name)
+        if value is not None:
+            values[name] = np.asarray(value, float)
+    return values
 
 
 def _fk_xy(robot, q_d) -> np.ndarray:

@@ -244,37 +244,114 @@ class BoundEvaluator:
 # ------------------------------------------------------------------ the model side
 
 
-@cache
-def module_spec(robot_path: str):
-    """The spec the generated C was printed from (derive.codegen), for one robot file."""
-    from derive import derive_model, load_robot
-    from derive.codegen.spec import build_spec
+@dataclass(frozen=True)
+class RobotSource:
+    """A robot as python -m derive read it: its file (a URDF: with the load_urdf arguments that chose the
+    chain, derive's --base, --tip, --lock, --name, --gravity), and the functions the generated folder
+    holds when it was generated with --functions (None: every function). Hashable: the caches below key
+    on it as on a planar robot file's path, which stays the plain form of a whole planar module."""
 
+    path: str
+    base: str | None = None
+    tip: str | None = None
+    lock: tuple[str, ...] = ()
+    name: str | None = None
+    gravity: str | None = None
+    functions: tuple[str, ...] | None = None
+
+    def __str__(self) -> str:
+        return self.path
+
+
+def robot_of(path: str, urdf_args: dict | None = None, api: dict | None = None):
+    """What module_spec re-derives for a generated folder: a planar robot file's path (as given), or a
+    RobotSource for a URDF with its load_urdf arguments and the manifest's selection (api["selection"],
+    written by python -m derive --functions)."""
+    selection = (api or {}).get("selection")
+    functions = tuple(selection["functions"]) if selection else None
+    if not str(path).lower().endswith(".urdf"):
+        return path if functions is None else RobotSource(str(path), functions=functions)
+    args = dict(urdf_args or {})
+    return RobotSource(str(path), **{**args, "lock": tuple(args.get("lock", ()))}, functions=functions)
+
+
+@cache
+def module_spec(robot_path):
+    """The spec the generated C was printed from (derive.codegen): for a planar robot file's path, or for
+    a RobotSource (a URDF chain, or a planar file generated with --functions, reduced the same way)."""
+    from derive import derive_model, load_robot
+    from derive.codegen.spec import build_spec, select_functions
+
+    if isinstance(robot_path, RobotSource):
+        if robot_path.path.lower().endswith(".urdf"):
+            from derive.spatial.derivation import derive_spatial
+            from derive.spatial.spec import build_spatial_spec
+            from derive.urdf import load_urdf
+
+            r = robot_path
+            chain = load_urdf(r.path, base=r.base, tip=r.tip, lock=r.lock, gravity=r.gravity, name=r.name)
+            spec = build_spatial_spec(derive_spatial(chain))
+        else:
+            robot = load_robot(robot_path.path)
+            spec = build_spec(derive_model(robot.dof), robot)
+        return spec if robot_path.functions is None else select_functions(spec, robot_path.functions)
     robot = load_robot(robot_path)
     return build_spec(derive_model(robot.dof), robot)
 
 
 @cache
-def lowered_body(robot_path: str, name: str, folded: bool):
+def _shared_lowering(robot_path, folded: bool) -> dict:
+    """A spatial module's one lowering per build (derive.codegen.shared_lowering, as generate.lower_all)."""
+    from derive.codegen.shared_lowering import lower_shared
+
+    return lower_shared(module_spec(robot_path), folded)
+
+
+@cache
+def lowered_body(robot_path, name: str, folded: bool):
     """(spec, lowered body) of the C function `name` as derive.codegen prints it: a spec
-    function (cse.lower, the trig form it chooses) or its `_sc` entry point (lower_sincos)."""
+    function (cse.lower, the trig form it chooses; a spatial chain's slice of the shared lowering) or
+    its `_sc` entry point (lower_sincos)."""
     from derive.codegen.cse import lower
     from derive.codegen.sincos_inputs import SUFFIX, lower_sincos, sincos_variant
 
     spec = module_spec(robot_path)
     fns = {fn.name: fn for fn in spec.functions}
+
+    def plain(fn):
+        return _shared_lowering(robot_path, folded)[fn.name] if spec.program else lower(fn, spec, fold=folded)
+
     if name not in fns and name.endswith(SUFFIX) and name[: -len(SUFFIX)] in fns:
         fn = fns[name[: -len(SUFFIX)]]
         variant = sincos_variant(spec, fn)
-        return variant, lower_sincos(spec, fn, variant, folded, lower(fn, spec, fold=folded))
+        return variant, lower_sincos(spec, fn, variant, folded, plain(fn))
     if name not in fns:
         raise KeyError(f"{robot_path}: no generated function {name!r}")
-    return fns[name], lower(fns[name], spec, fold=folded)
+    return fns[name], plain(fns[name])
 
 
 def exact_outputs(fn, param_values: dict) -> list[sp.Expr]:
     """fn's output entries as exact expressions of its inputs (parameters substituted)."""
     return [sp.sympify(v).xreplace(param_values) for out in fn.outputs for v in out.values]
+
+
+def _state_free_definitions(fn, param_values: dict, state_syms, exprs: list[sp.Expr]):
+    """For a function written in named intermediates (a spatial chain's program): (exprs with every
+    intermediate that depends on the state inlined, the state-free intermediates in order). The latter
+    are constants for d(state')/d(state), so both the step and its Jacobian can be evaluated through them
+    (lambdify's cse) without expanding the whole program."""
+    from derive.codegen.dag import symbols_in
+
+    state = set(state_syms)
+    dependent: dict[sp.Symbol, sp.Expr] = {}
+    free = []
+    for sym, expr in fn.definitions:
+        expr = sp.sympify(expr).xreplace(param_values)
+        if symbols_in([expr]) & (state | set(dependent)):
+            dependent[sym] = expr.xreplace(dependent)
+        else:
+            free.append((sym, expr))
+    return [x.xreplace(dependent) for x in exprs], free
 
 
 def parameter_leaves(spec, steps: int) -> dict[sp.Symbol, Bounded]:
@@ -331,7 +408,7 @@ def _stack(entries: list[Bounded]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def bound_call(
-    robot_path: str,
+    robot_path: str | RobotSource,
     name: str,
     folded: bool,
     arrays: dict[str, np.ndarray],
@@ -339,13 +416,13 @@ def bound_call(
     extra: dict[sp.Symbol, Bounded] | None = None,
 ) -> tuple[list[Bounded], np.ndarray]:
     """The bounded outputs of one C function on the given inputs."""
-    spec = module_spec(str(robot_path))
-    fn, lowered = lowered_body(str(robot_path), name, folded)
+    spec = module_spec(robot_path)
+    fn, lowered = lowered_body(robot_path, name, folded)
     leaves = {**input_leaves(fn, arrays, steps), **({} if folded else parameter_leaves(spec, steps)), **(extra or {})}
     return evaluate_body(lowered, leaves, steps)
 
 
-def bound_driver_outputs(recording, robot_path: str, folded: bool) -> dict[str, LabelBound]:
+def bound_driver_outputs(recording, robot_path: str | RobotSource, folded: bool) -> dict[str, LabelBound]:
     """Exact value and rounding-error bound of every output firmware/main.c prints: each call of
     recording.calls, the controller step's torque (its `_sc` body) and the observer states."""
     steps = recording.steps
@@ -361,7 +438,7 @@ def bound_driver_outputs(recording, robot_path: str, folded: bool) -> dict[str, 
 
 
 def _observer_bounds(robot_path, recording, folded, tau: LabelBound) -> dict[str, LabelBound]:
-    spec = module_spec(str(robot_path))
+    spec = module_spec(robot_path)
     fns = {fn.name: fn for fn in spec.functions}
     steps = recording.steps
     # the observer: the stateful functions without (init) and with (step) the state as an input
@@ -394,9 +471,19 @@ def _observer_bounds(robot_path, recording, folded, tau: LabelBound) -> dict[str
     other = [a for a in step_fn.inputs if not a.in_state]
     exprs = exact_outputs(step_fn, spec.param_values)
     in_syms = [s for a in other for s in a.values]
-    step_exact = sp.lambdify(in_syms + state_syms, exprs, "numpy")
-    # A = d(state')/d(state): constant coefficients of an affine update
-    jac_fn = sp.lambdify(in_syms, sp.Matrix(exprs).jacobian(state_syms), "numpy")
+    if step_fn.definitions:  # a spatial chain's step reads the program's intermediates
+        exprs, free = _state_free_definitions(step_fn, spec.param_values, state_syms, exprs)
+        through = lambda ex: (free, ex)  # noqa: E731 - lambdify's cse: the intermediates as assignments
+        step_exact = sp.lambdify(in_syms + state_syms, exprs, "numpy", cse=through)
+        jacobian = sp.Matrix(exprs).jacobian(state_syms)
+        jac_fn = sp.lambdify(in_syms, list(jacobian), "numpy", cse=through)
+        rows, cols = jacobian.shape
+        reshape = lambda a: np.array(a, dtype=np.float64).reshape(rows, cols)  # noqa: E731
+    else:
+        step_exact = sp.lambdify(in_syms + state_syms, exprs, "numpy")
+        # A = d(state')/d(state): constant coefficients of an affine update
+        jac_fn = sp.lambdify(in_syms, sp.Matrix(exprs).jacobian(state_syms), "numpy")
+        reshape = lambda a: np.array(a, dtype=np.float64)  # noqa: E731
     (torque_out,) = fns[recording.controller].outputs
     torque = torque_out.name  # the observer's input fed with the commanded torque
 
@@ -416,7 +503,7 @@ def _observer_bounds(robot_path, recording, folded, tau: LabelBound) -> dict[str
         states_before[k] = state
         state = np.array(step_exact(*args, *state), dtype=np.float64)
         states_after[k] = state
-        amplification[k] = np.array(jac_fn(*args), dtype=np.float64)
+        amplification[k] = reshape(jac_fn(*args))
 
     # 2. local rounding error of every step at once, on the _sc body the step runs
     #    (state exact, the commanded torque carries its bound)

@@ -2,10 +2,12 @@
 -DSIM_SPATIAL) on the Panda (7 joints, redundant) and the UR5 (6 joints).
 
 The scenarios are sim/scenarios/spatial/*.yaml, run through `python -m sim run` (sim.__main__.main) and
-the Python API behind it (sim.scenario.load_scenario, sim.run.simulate). Their generated code is found
-or generated into the simulator's cache (sim/api.py), as a user's run would: the first session pays
-each arm's derivation (~25 s) and its loop build (~5 s, the model at -O0: sim/build.py), later sessions
-reuse both. Every run is deterministic (fixed q0, dq0, gains; no noise), so every bound below is a
+the Python API behind it (sim.scenario.load_scenario, sim.run.simulate). The UR5's generated code is
+found or generated into the simulator's cache (sim/api.py: `python -m derive` with the chain's flags),
+as a user's run would; the Panda's is the session's spatial bank folder (tests/spatial_helpers.py, the
+same chain, generated once for the dynamics and control tests too), given as `--generated` and
+`generated=`, the route of a user who generated it. Each loop is built once (the model at -O0:
+sim/build.py). Every run is deterministic (fixed q0, dq0, gains; no noise), so every bound below is a
 fixed margin over a measured value, stated in each test.
 """
 
@@ -36,25 +38,39 @@ def _raw(name: str) -> dict:
     return yaml.safe_load((SPATIAL / f"{name}.yaml").read_text(encoding="utf-8"))
 
 
-def _variant(name: str, **changes) -> object:
-    """The shipped scenario `name` with top-level keys (or controller keys, as controller=...) changed."""
-    data = _raw(name)
-    for key, value in changes.items():
-        if key == "controller" and isinstance(value, dict) and value.get("type") != "none":
-            data["controller"] = {**data["controller"], **value}
-        else:
-            data[key] = value
-    return parse_scenario(data, SPATIAL / f"{name}.yaml")
+# The arm whose generated code comes from the session's spatial bank (the others: the sim's own cache).
+BANK_ARM = "panda"
 
 
 @pytest.fixture(scope="module")
-def runs():
-    """Each shipped scenario simulated once (Python API), generating each arm into the sim cache once."""
+def generated(spatial_bank):
+    """generated(scenario name) -> the folder to pass as --generated / generated= (None: the sim's cache)."""
+    return lambda name: spatial_bank.arm(BANK_ARM).folder if name.startswith(f"{BANK_ARM}_") else None
+
+
+@pytest.fixture(scope="module")
+def variant(generated):
+    def make(name: str, **changes) -> object:
+        """The shipped scenario `name` with top-level keys (or controller keys, as controller=...) changed."""
+        data = _raw(name)
+        for key, value in changes.items():
+            if key == "controller" and isinstance(value, dict) and value.get("type") != "none":
+                data["controller"] = {**data["controller"], **value}
+            else:
+                data[key] = value
+        return parse_scenario(data, SPATIAL / f"{name}.yaml", generated(name))
+
+    return make
+
+
+@pytest.fixture(scope="module")
+def runs(generated):
+    """Each shipped scenario simulated once (Python API), each arm generated once."""
     cache: dict = {}
 
     def get(name: str):
         if name not in cache:
-            scenario = load_scenario(SPATIAL / f"{name}.yaml")
+            scenario = load_scenario(SPATIAL / f"{name}.yaml", generated(name))
             cache[name] = (scenario, simulate(scenario))
         return cache[name]
 
@@ -73,7 +89,7 @@ def _pose_errors(model, q, x_d, r_d) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("arm", ["panda", "ur5"])
-def test_gravity_compensation_holds_and_without_it_the_arm_falls(arm, tmp_path, runs):
+def test_gravity_compensation_holds_and_without_it_the_arm_falls(arm, tmp_path, runs, variant, generated):
     """gravity_compensation (tau = g(q), the generated function) holds the arm at rest: over 2 s, read
     from the CSV `python -m sim run` writes, no joint moves more than 1e-6 rad (measured: 0 on both arms:
     the plant's g is the same generated code, so only rounding is left; the CSV resolves 1e-10 rad).
@@ -82,7 +98,9 @@ def test_gravity_compensation_holds_and_without_it_the_arm_falls(arm, tmp_path, 
     wrong layout, the folded build differing, a wrong sign of gravity); of the second, that the plant
     feels no gravity, so the first proves nothing."""
     name = f"{arm}_gravity_compensation"
-    assert sim_main(["run", str(SPATIAL / f"{name}.yaml"), "--out", str(tmp_path / "run")]) == 0
+    folder = generated(name)
+    given = [] if folder is None else ["--generated", str(folder)]
+    assert sim_main(["run", str(SPATIAL / f"{name}.yaml"), "--out", str(tmp_path / "run"), *given]) == 0
     csv = read_csv(tmp_path / "run" / "trajectory.csv")
     scenario, _ = runs(name)
     n = scenario.dof
@@ -91,7 +109,7 @@ def test_gravity_compensation_holds_and_without_it_the_arm_falls(arm, tmp_path, 
     assert {"z", "R33", "wz"} <= set(csv), "a spatial run's CSV has the 3-D pose and twist columns"
     held = float(np.max(np.abs(q - scenario.q0)))
     assert held <= 1e-6, f"{arm}: gravity compensation let a joint move {held:.3g} rad in 2 s"
-    fall = simulate(_variant(name, controller={"type": "none"})).trajectory
+    fall = simulate(variant(name, controller={"type": "none"})).trajectory
     fell = float(np.max(np.abs(fall.q[-1] - scenario.q0)))
     assert fell > 0.1, f"{arm}: without gravity compensation the arm moved only {fell:.3g} rad in 2 s"
 
@@ -124,7 +142,7 @@ def _self_motion(scenario, run):
     return pos, ori, speed, tr
 
 
-def test_operational_space_nullspace_damping_removes_the_self_motion_and_holds_the_pose(runs):
+def test_operational_space_nullspace_damping_removes_the_self_motion_and_holds_the_pose(runs, variant):
     """On the Panda, operational_space_control holding the start pose, starting with a self-motion
     (dq0 = 0.5 v, v the null right singular vector of the generated 6 x 7 jacobian at q0): with
     D_null = 5 I the tool pose stays within 1e-5 m and 1e-4 rad of the start over 3 s (measured 1.1e-7 m,
@@ -141,7 +159,7 @@ def test_operational_space_nullspace_damping_removes_the_self_motion_and_holds_t
     at_2s = int(np.argmin(np.abs(tr.t - 2.0)))
     assert pos.max() < 1e-5 and ori.max() < 1e-4, f"the pose moved {pos.max():.3g} m, {ori.max():.3g} rad"
     assert speed[at_2s] < 1e-3 * speed[0], f"the self-motion kept {speed[at_2s] / speed[0]:.3g} of its speed"
-    free = _variant("panda_operational_space_nullspace", controller={"D_null": 0})
+    free = variant("panda_operational_space_nullspace", controller={"D_null": 0})
     _, _, speed0, _ = _self_motion(free, simulate(free))
     assert speed0[at_2s] > 0.5 * speed0[0], f"with D_null = 0 only {speed0[at_2s] / speed0[0]:.3g} of it is left"
 
@@ -249,7 +267,7 @@ SPATIAL_BAD = [
 
 
 @pytest.mark.parametrize(("change", "field", "problem"), SPATIAL_BAD)
-def test_a_bad_spatial_task_is_refused_in_one_line(change, field, problem, runs):
+def test_a_bad_spatial_task_is_refused_in_one_line(change, field, problem, runs, generated):
     """A spatial arm's task fields: the wall (planar only) is refused, and x_d [x, y, z] comes with a
     rotation R_d (orthonormal, det +1 to 1e-9) or a joint target alone; K is 6 x 6. Each problem is one
     ScenarioError line naming its field. A failure means a malformed task reaches the C loop."""
@@ -261,6 +279,6 @@ def test_a_bad_spatial_task_is_refused_in_one_line(change, field, problem, runs)
         else:
             data[key] = value
     with pytest.raises(ScenarioError) as err:
-        parse_scenario(data, SPATIAL / "panda_cartesian_impedance.yaml")
+        parse_scenario(data, SPATIAL / "panda_cartesian_impedance.yaml", generated("panda_cartesian_impedance"))
     assert err.value.field == field and problem in err.value.problem, str(err.value)
     assert "\n" not in str(err.value)

@@ -19,6 +19,7 @@ from ..spatial.program import fold_definitions
 from .cse import Lowered, count_printed_ops, expr_ops, joint_cse
 from .dag import rebuild, symbols_in
 from .nan_guard import guard_piecewise
+from .parallel import beside
 from .spec import ModuleSpec
 from .trig import libm_calls
 
@@ -72,3 +73,12 @@ def lower_shared(module: ModuleSpec, fold: bool, search: str = "full") -> dict[s
         low.__dict__["printed_ops"] = sum(printed[s] for s in order) + count_printed_ops([], outs)
         lowered[fn.name] = low
     return lowered
+
+
+def lower_shared_builds(module: ModuleSpec) -> tuple[dict[str, Lowered], dict[str, Lowered]]:
+    """(with parameters, folded): lower_shared of both builds, the folded one beside the other on a
+    second core (parallel.beside; they are independent and take about as long). Its result comes back
+    pickled, which keeps the caches its slices share; the names and order of the temporaries depend
+    only on the expressions, so the output is the same either way."""
+    with beside(lower_shared, module, True) as folded:
+        return lower_shared(module, False), folded()

@@ -8,7 +8,7 @@ robot parameters, then outputs. Entries are row-major.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import sympy as sp
 
@@ -103,6 +103,14 @@ class Identification:
 
 
 @dataclass(frozen=True)
+class Selection:
+    """The functions a reduced module was asked for, and those added because the emission needs them."""
+
+    requested: tuple[str, ...]  # as given, in spec order
+    added: tuple[tuple[str, str], ...] = ()  # (function, why), in spec order
+
+
+@dataclass(frozen=True)
 class ModuleSpec:
     """Everything one robot's generated code contains."""
 
@@ -125,6 +133,8 @@ class ModuleSpec:
     # The program every function's definitions are slices of (a spatial chain's), lowered once per build
     # (shared_lowering.py); empty for planar arms.
     program: tuple[tuple[sp.Symbol, sp.Expr], ...] = field(default=(), repr=False)
+    # A reduced module (select_functions): what was asked for and what came with it; None: every function.
+    selection: Selection | None = None
 
     @property
     def gravity_doc(self) -> str:
@@ -133,6 +143,76 @@ class ModuleSpec:
     @property
     def param_values(self) -> dict[sp.Symbol, sp.Rational]:
         return {f.symbol: f.value for f in self.params}
+
+
+# ------------------------------------------------------------ selection
+
+
+class SelectionError(ValueError):
+    """A function selection names a function the spec does not have; the message is one line."""
+
+
+def _needs(module: ModuleSpec, fn: FunctionSpec) -> list[tuple[str, str]]:
+    """(function, why) that the emission of ``fn`` needs besides ``fn`` itself."""
+    out = []
+    if fn.task is not None and fn.task[0] != fn.name:
+        out.append((fn.task[0], f"the task part of {fn.name} (the controller table names it)"))
+    if fn.uses_state:  # the observer's state is started by one function and advanced by the other
+        for other in module.functions:
+            if other.uses_state and other.name != fn.name:
+                out.append((other.name, f"the observer's state: {fn.name} comes with {other.name}"))
+    return out
+
+
+def select_functions(module: ModuleSpec, names) -> ModuleSpec:
+    """``module`` with only the named functions (kept in spec order) and what their emission needs:
+    a controller's task function (the manifest's controller table names it) and both observer functions
+    when one is named (the state is started by observer_init and advanced by observer_step); each
+    addition is recorded in ``selection.added``. The ``_sc`` and batch entries of a kept function follow
+    it (the targets derive them from the spec). A spatial module's program keeps only the lines the kept
+    functions read, so the shared lowering does only their work. Raises SelectionError (one line, the
+    unknown names and the valid ones) for a name the spec does not have."""
+    names = [name.strip() for name in names if name.strip()]
+    valid = [fn.name for fn in module.functions]
+    unknown = [name for name in names if name not in valid]
+    if unknown:
+        hints = [
+            f"{name} (the _sc entry of {name[:-3]}: select {name[:-3]})"
+            if name.endswith("_sc") and name[:-3] in valid
+            else f"{name} (the batch entry of {name[:-6]}: select {name[:-6]})"
+            if name.endswith("_batch") and name[:-6] in valid
+            else name
+            for name in unknown
+        ]
+        raise SelectionError(
+            f"unknown function{'s' if len(unknown) > 1 else ''} {', '.join(hints)} for robot {module.robot}; "
+            f"valid: {', '.join(valid)}"
+        )
+    if not names:
+        raise SelectionError(f"no function named; valid for robot {module.robot}: {', '.join(valid)}")
+    by_name = {fn.name: fn for fn in module.functions}
+    keep = set(names)
+    added: dict[str, str] = {}
+    pending = list(dict.fromkeys(names))
+    while pending:
+        for need, why in _needs(module, by_name[pending.pop()]):
+            if need not in keep:
+                keep.add(need)
+                added[need] = why
+                pending.append(need)
+    functions = tuple(fn for fn in module.functions if fn.name in keep)
+    program = module.program
+    if program:
+        read = {sym for fn in functions for sym, _ in fn.definitions}
+        program = tuple(line for line in program if line[0] in read)
+    selection = Selection(
+        requested=tuple(name for name in valid if name in set(names)),
+        added=tuple((name, added[name]) for name in valid if name in added),
+    )
+    reduced = replace(module, functions=functions, program=program, selection=selection)
+    check_inputs_cover_outputs(reduced)
+    check_controller_tasks(reduced)
+    return reduced
 
 
 # ---------------------------------------------------------------- helpers

@@ -9,7 +9,7 @@ like every rotation-matrix error, at theta = pi, where it gives no torque).
 
 - manipulability sqrt(det(J J^T)) of the 6 x n Jacobian and of its translational
   3 x n rows, by Cauchy-Binet (linalg.gram_determinant): exact and finite at
-  singularities; its gradient d/dq sqrt(m^2 + eps^2) by forward mode;
+  singularities; its gradient d/dq sqrt(m^2 + eps^2) by reverse mode (Program.gradient);
 - the damped pseudo-inverse J^T (J J^T + lam^2 I)^-1, the static projector
   I - J^+ J and the dynamically consistent one I - J^T Lambda J M^-1 with
   Lambda = (J M^-1 J^T + lam^2 I)^-1;
@@ -48,7 +48,7 @@ def derive_control(model: SpatialModel) -> SpatialGains:
     e["manipulability_squared"] = sp.Matrix([m2])
     e["manipulability"] = sp.Matrix([sp.sqrt(m2)])
     e["manipulability_translational"] = sp.Matrix([sp.sqrt(m2_t)])
-    dm2 = [pr.tangent({q[j]: sp.Integer(1)}, [m2])[0] for j in range(n)]
+    dm2 = pr.gradient(m2, q)  # reverse mode: one backward pass for all n joints
     root = pr.name(sp.sqrt(m2 + k.eps**2))
     half_inv_root = pr.name(1 / (2 * root))
     e["manipulability_gradient"] = sp.Matrix([pr.name(x * half_inv_root) for x in dm2])
@@ -138,15 +138,12 @@ def derive_control(model: SpatialModel) -> SpatialGains:
         [pr.name(x + g[r] + null_damp[r]) for r, x in enumerate(jt_times(list(f_task)))]
     )
 
-    # Momentum observer: C^T dq = Mdot dq - C dq (Mdot = C + C^T), Mdot dq by forward mode along dq.
+    # Momentum observer. C^T dq = dT/dq with T = 1/2 dq^T M dq (Christoffel C: the terms of C^T dq
+    # that are not dT/dq cancel in pairs), by reverse mode through p = M dq: one backward pass over
+    # CRBA, without C dq's RNEA or a forward pass along dq over all of M.
     m_dq = e["momentum"]
-    mdot_dq = sp.Matrix(
-        [
-            pr.name(sp.expand(sum((x * dq[c] for c, x in enumerate(row)), ZERO)))
-            for row in _rows(pr.tangent(dict(zip(q, dq)), list(mass)), n)
-        ]
-    )
-    ct_dq = [pr.name(mdot_dq[i] - c_dq[i]) for i in range(n)]
+    kinetic = pr.name(sp.expand(sum((dq[i] * m_dq[i] for i in range(n)), ZERO) / 2))
+    ct_dq = pr.gradient(kinetic, q)
     e["coriolis_transpose_dq"] = sp.Matrix(ct_dq)
     sigma_next = [
         pr.name(sp.expand(k.sigma[i] + k.dt * (model.tau[i] + ct_dq[i] - g[i] + k.tau_hat[i]))) for i in range(n)
@@ -156,7 +153,3 @@ def derive_control(model: SpatialModel) -> SpatialGains:
         [pr.name(sp.expand(sum((k.k_i[r, c] * (m_dq[c] - sigma_next[c]) for c in range(n)), ZERO))) for r in range(n)]
     )
     return k
-
-
-def _rows(flat, n):
-    return [flat[r * n : (r + 1) * n] for r in range(n)]

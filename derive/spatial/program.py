@@ -1,4 +1,4 @@
-"""A straight-line program of named scalar intermediates, and its forward-mode derivative.
+"""A straight-line program of named scalar intermediates, and its forward- and reverse-mode derivatives.
 
 The recursive algorithms (derive/spatial/derivation.py) write every component of
 every intermediate vector as one short definition ``t = expr`` over inputs,
@@ -20,6 +20,8 @@ from collections.abc import Iterable, Sequence
 import sympy as sp
 
 from ..codegen.dag import rebuild
+
+_ONE = sp.Integer(1)
 
 
 def _inline(expr: sp.Expr) -> bool:
@@ -106,6 +108,43 @@ class Program:
             if value != 0:
                 tangents[sym] = value
         return [self.name(sp.expand(d(sp.sympify(r)))) for r in roots]
+
+    def gradient(self, root: sp.Expr, wrt: Sequence[sp.Symbol]) -> list[sp.Expr]:
+        """Reverse-mode derivative of one scalar ``root`` by each input of ``wrt`` (joint angles).
+
+        One backward pass over the names ``root`` depends on, in reverse program order: a name's
+        adjoint is the sum of its uses' adjoints times the partials of those uses, named once all its
+        uses are done (they come later in the program). Its cost is a small multiple of evaluating
+        ``root`` whatever ``len(wrt)``; forward mode (``tangent``) pays one pass per input. No
+        division is added: a root free of divisions (a Cauchy-Binet determinant) keeps a gradient
+        that is finite everywhere.
+        """
+        root = sp.sympify(root)
+        inputs = set(wrt)
+        needed = self._needed([root])
+        uses: dict[sp.Symbol, list[sp.Expr]] = {}  # name or input -> adjoint * partial, one per use
+
+        def push(expr: sp.Expr, adjoint: sp.Expr) -> None:
+            for x in sorted(expr.free_symbols, key=lambda s: s.name):
+                if x in needed or x in inputs:
+                    partial = _derivative(expr, lambda s, x=x: _ONE if s == x else None, {})
+                    if partial != 0:
+                        uses.setdefault(x, []).append(adjoint * partial)
+
+        push(root, _ONE)
+        for sym, expr in reversed(self.definitions):
+            if sym not in uses:
+                continue
+            adjoint = self.name(sp.expand(sp.Add(*uses.pop(sym))))
+            if adjoint == 0:
+                continue
+            if sym in self._trig:  # d sin(q) = cos(q) dq, d cos(q) = -sin(q) dq, with the other's name
+                kind, angle, other = self._trig[sym]
+                if angle in inputs:
+                    uses.setdefault(angle, []).append(adjoint * other if kind == "sin" else -adjoint * other)
+                continue
+            push(expr, adjoint)
+        return [self.name(sp.expand(sp.Add(*uses.get(x, [])))) for x in wrt]
 
     def _needed(self, roots: Sequence[sp.Expr]) -> set[sp.Symbol]:
         out: set[sp.Symbol] = set()

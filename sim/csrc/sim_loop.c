@@ -495,6 +495,8 @@ int sim_outputs(const sim_config *c, long rows, sim_record *r)
     params_from_array(c->params, &p);
     /* The task part's inputs: the controller's, those of its zero list set to zero. */
     law_inputs task_in = inputs_of(c);
+    /* read by no case when no controller has a task part (a module of python -m derive --functions) */
+    (void)task_in, (void)zero_array, (void)zero_scalar;
 #define SIM_ZERO_TASK_INPUT(arg) SIM_ZERO_INPUT(task_in, arg)
 #define SIM_ZERO_CASE(controller, task) \
     case SIM_CODE_##controller:         \

@@ -7,6 +7,8 @@ the C printer also overrides ``_literal`` with its scalar-type macro.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import sympy as sp
 
 from .literals import real_literal
@@ -23,6 +25,14 @@ class SharedPrinting:
         if text is None:
             text = memo[expr] = super().doprint(expr)
         return text
+
+    def _as_ordered_terms(self, expr, order=None):
+        """The base printer's order of a sum's terms, shared by every printer: sorting them is most of
+        the printing time, and the C, numpy and CasADi targets print the same sums."""
+        order = order or self.order
+        if order in ("old", "none"):
+            return super()._as_ordered_terms(expr, order)
+        return list(_ordered_terms(expr, order))
 
     def _literal(self, value) -> str:
         text = real_literal(value)
@@ -53,3 +63,10 @@ class SharedPrinting:
         # Left to right from the 0: every partial product is +-0 or NaN, never an overflow.
         factors = [self._print(a) if a.is_Symbol else f"({self._print(a)})" for a in expr.args]
         return "*".join([self._literal(0)] + factors)
+
+
+@lru_cache(maxsize=1 << 17)
+def _ordered_terms(expr, order) -> tuple:
+    """expr.as_ordered_terms(order), what sympy's Printer._as_ordered_terms returns for a sorting
+    order, memoised by expression (an expression's order is a function of it alone)."""
+    return tuple(expr.as_ordered_terms(order=order))
