@@ -25,3 +25,17 @@ def spatial_bank(request, tmp_path_factory):
     bank = spatial_helpers.Bank.for_session(request.session, tmp_path_factory.mktemp("spatial"))
     yield bank
     bank.close()
+
+
+@pytest.fixture(scope="session")
+def arm4_generated(tmp_path_factory):
+    """robots/planar4.yaml generated once per session by the documented command, `python -m derive --robot
+    robots/planar4.yaml --out DIR`, into a temporary DIR that the tests using it only read (the codegen
+    tests of tests/test_codegen_arm4.py, the firmware of tests/test_firmware_other_robot.py)."""
+    import subprocess
+
+    out = tmp_path_factory.mktemp("arm4") / "generated"
+    cmd = [sys.executable, "-m", "derive", "--robot", str(ROOT / "robots" / "planar4.yaml"), "--out", str(out)]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}"
+    return out

@@ -12,13 +12,6 @@ ARM4_FUNCTIONS = [fn.name for fn in h.module_spec(h.ARM4).functions]
 
 
 @pytest.fixture(scope="session")
-def arm4_generated(tmp_path_factory):
-    out = tmp_path_factory.mktemp("arm4") / "generated"
-    h.run([h.ROOT / ".venv" / "bin" / "python", "-m", "derive", "--robot", h.ARM4, "--out", out], cwd=h.ROOT)
-    return out
-
-
-@pytest.fixture(scope="session")
 def arm4_targets(arm4_generated, tmp_path_factory):
     return h.TargetSet(h.ARM4, arm4_generated, tmp_path_factory.mktemp("arm4_builds"))
 

@@ -1,7 +1,9 @@
 """The firmware for a robot other than the report's arm, from its own folders.
 
 robots/planar4.yaml (arm4, 4 links) is generated into an empty temporary
-folder, and the one documented command (firmware/README.md)
+folder (the session's `arm4_generated`, tests/conftest.py: `python -m derive
+--robot robots/planar4.yaml --out DIR`, read only), and the one documented
+command (firmware/README.md)
 
     make firmware ROBOT=robots/planar4.yaml FW_GEN_DIR=DIR/c FW_BUILD=B FW_SCENARIO=...
 
@@ -23,8 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from derive import load_robot
-from derive.codegen.generate import generate
 from firmware.record_inputs import load_recording
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,10 +36,9 @@ def _git_status() -> str:
     return subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, check=True, capture_output=True, text=True).stdout
 
 
-def test_four_link_firmware_builds_runs_and_matches_the_host_from_its_own_folders(tmp_path):
+def test_four_link_firmware_builds_runs_and_matches_the_host_from_its_own_folders(tmp_path, arm4_generated):
     before = _git_status()
-    gen, build = tmp_path / "gen", tmp_path / "build"
-    generate(load_robot(ROOT / ROBOT_FILE), gen)
+    gen, build = arm4_generated, tmp_path / "build"
     proc = subprocess.run(
         [
             "make",

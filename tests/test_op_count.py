@@ -7,9 +7,10 @@ import random
 import pytest
 import sympy as sp
 
-from derive.codegen.generate import lower_all
+from derive.codegen.generate import build_module, lower_all
 from derive.codegen.op_count import count_ops
-from tests.codegen_helpers import ARM3, ARM4, module_spec
+from derive.urdf import load_urdf
+from tests.codegen_helpers import ARM3, ROOT, module_spec
 
 x, y, z = sp.symbols("x y z", real=True)
 SHAPES = [
@@ -70,11 +71,19 @@ def test_random_expressions_count_as_sympy():
         assert count_ops(expr) == sp.count_ops(expr), expr
 
 
-@pytest.mark.parametrize("robot_file", [ARM3, ARM4], ids=lambda p: p.stem)
-def test_every_generated_temporary_counts_as_sympy(robot_file):
-    """Every temporary and output of every lowered function of the shipped robots (both builds)
-    counts as in SymPy: the headers' ops lines are sympy.count_ops's."""
-    lowered = lower_all(module_spec(robot_file))
+def _module(name: str):
+    """The report's arm by both routes: its YAML (per-function lowering) and its URDF (a spatial
+    chain's one shared lowering, derive/codegen/shared_lowering.py)."""
+    if name == "planar3_urdf":
+        return build_module(load_urdf(ROOT / "robots" / "planar3.urdf", tip="tcp", name="arm3_urdf"))
+    return module_spec(ARM3)
+
+
+@pytest.mark.parametrize("name", ["planar3", "planar3_urdf"])
+def test_every_generated_temporary_counts_as_sympy(name):
+    """Every temporary and output of every lowered function of the report's arm, by the planar and the
+    spatial route (both builds), counts as in SymPy: the headers' ops lines are sympy.count_ops's."""
+    lowered = lower_all(_module(name))
     exprs = [e for pair in lowered.values() for low in pair for e in [v for _, v in low.temps]]
     exprs += [x for pair in lowered.values() for low in pair for out in low.outputs for x in out]
     mismatched = [e for e in exprs if count_ops(e) != sp.count_ops(e)]

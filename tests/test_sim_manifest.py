@@ -148,16 +148,11 @@ def _git_status() -> str:
     ).stdout
 
 
-def test_a_robot_generated_into_a_folder_simulates_from_there(tmp_path):
+def test_a_robot_generated_into_a_folder_simulates_from_there(tmp_path, arm4_generated):
+    """`python -m derive --robot robots/planar4.yaml --out GEN` (the session's arm4_generated, made by that
+    command) then `python -m sim run S --generated GEN` simulates from GEN alone."""
     before, cache_before = _git_status(), sorted((api.CACHE_DIR / "gen").glob("*"))
-    gen = tmp_path / "gen"
-    proc = subprocess.run(
-        [sys.executable, "-m", "derive", "--robot", str(PLANAR4), "--out", str(gen)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    gen = arm4_generated
     q_d = [-60.0, 20.0, 30.0, -15.0]
     scenario = tmp_path / "s.yaml"
     scenario.write_text(
