@@ -127,18 +127,27 @@ _MAKE_BINDINGS_BUILDS: dict = {}
 def make_bindings_library(c_dir: Path, robot_file: Path, real: str = "double", extra: tuple = ()) -> Path:
     """The library `make bindings` would build from c_dir, compiled once per process
     (several test modules use it) into a temporary folder removed at exit."""
-    robot = module_spec(robot_file).robot
-    key = (Path(c_dir).resolve(), robot, real, tuple(extra))
-    if key not in _MAKE_BINDINGS_BUILDS:
-        import atexit
-        import tempfile
+    return make_bindings_libraries(c_dir, robot_file, [(real, tuple(extra))])[0]
 
-        folder = Path(tempfile.mkdtemp(prefix="make_bindings-"))
-        atexit.register(shutil.rmtree, folder, True)
-        lib = folder / f"lib{robot}_{real}.so"
-        run(bindings_command(c_dir, robot, lib, real, extra))
-        _MAKE_BINDINGS_BUILDS[key] = lib
-    return _MAKE_BINDINGS_BUILDS[key]
+
+def make_bindings_libraries(c_dir: Path, robot_file: Path, builds, also: tuple = ()) -> list[Path]:
+    """make_bindings_library for each (real, extra) of builds; those not built yet, and the compiler
+    commands of ``also``, are compiled together, two at a time (compile_all)."""
+    import atexit
+    import tempfile
+
+    robot = module_spec(robot_file).robot
+    keys = [(Path(c_dir).resolve(), robot, real, tuple(extra)) for real, extra in builds]
+    jobs, new = list(also), {}
+    for key in dict.fromkeys(keys):
+        if key not in _MAKE_BINDINGS_BUILDS:
+            folder = Path(tempfile.mkdtemp(prefix="make_bindings-"))
+            atexit.register(shutil.rmtree, folder, True)
+            new[key] = lib = folder / f"lib{robot}_{key[2]}.so"
+            jobs.append(bindings_command(c_dir, robot, lib, key[2], key[3]))
+    compile_all(jobs)
+    _MAKE_BINDINGS_BUILDS.update(new)
+    return [_MAKE_BINDINGS_BUILDS[key] for key in keys]
 
 
 def batch_chunk(batch_c: Path, robot: str) -> int:
@@ -612,10 +621,13 @@ class TargetSet:
         self._make_bindings = {}
 
     def make_bindings(self, real: str):
-        """The bindings on the library as `make bindings` builds it; compiled on first use."""
+        """The bindings on the library as `make bindings` builds it; on first use every real of
+        MAKE_BINDINGS is compiled, two at a time."""
         if real not in self._make_bindings:
-            lib = make_bindings_library(self.out_dir / "c", self.robot_file, real)
-            self._make_bindings[real] = self.bindings_module.load(lib, real)
+            reals = list(dict.fromkeys([real, *MAKE_BINDINGS.values()]))
+            libs = make_bindings_libraries(self.out_dir / "c", self.robot_file, [(r, ()) for r in reals])
+            for r, lib in zip(reals, libs):
+                self._make_bindings.setdefault(r, self.bindings_module.load(lib, r))
         return self._make_bindings[real]
 
     def evaluate(self, target: str, fn: FunctionSpec, inputs: dict, params: dict | None) -> list[np.ndarray]:

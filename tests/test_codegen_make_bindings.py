@@ -38,25 +38,12 @@ SANITIZE = ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "
 def libraries(tmp_path_factory):
     """The make-built library, the portable strict build, and the sanitized make build."""
     portable = tmp_path_factory.mktemp("portable") / "libarm3_portable.so"
-    h.run(
-        [
-            "gcc",
-            *h.STRICT,
-            "-O2",
-            "-fPIC",
-            "-shared",
-            "-o",
-            portable,
-            C_DIR / f"{ROBOT}.c",
-            C_DIR / f"{ROBOT}_batch.c",
-            "-lm",
-        ]
+    portable_cmd = ["gcc", *h.STRICT, "-O2", "-fPIC", "-shared", "-o", portable]
+    portable_cmd += [C_DIR / f"{ROBOT}.c", C_DIR / f"{ROBOT}_batch.c", "-lm"]
+    made, sanitized = h.make_bindings_libraries(
+        C_DIR, h.ARM3, [("double", ()), ("double", tuple(SANITIZE))], also=(portable_cmd,)
     )
-    return {
-        "make": h.make_bindings_library(C_DIR, h.ARM3),
-        "portable": portable,
-        "sanitized": h.make_bindings_library(C_DIR, h.ARM3, extra=tuple(SANITIZE)),
-    }
+    return {"make": made, "portable": portable, "sanitized": sanitized}
 
 
 @pytest.fixture(scope="module")
