@@ -71,14 +71,11 @@ def build_folder_problem(build: Path) -> str | None:
 def scenario_chain(scenario: Path):
     """The spatial chain a scenario's `robot: {urdf: ...}` mapping names, or None for a planar robot file
     (raises ValueError with the scenario's one-line error)."""
-    from armgen.yaml_input import load_yaml
-    from sim.scenario import ScenarioError, _Reader, _urdf_robot
+    from sim.scenario import ScenarioError
+    from sim.scenario import scenario_chain as chain_of
 
     try:
-        data = load_yaml(scenario, ScenarioError)
-        if not isinstance(data, dict) or not isinstance(data.get("robot"), dict):
-            return None
-        return _urdf_robot(_Reader(scenario), scenario, data["robot"])[0]
+        return chain_of(scenario)
     except ScenarioError as exc:
         raise ValueError(str(exc)) from None
 

@@ -279,24 +279,19 @@ def robot_of(path: str, urdf_args: dict | None = None, api: dict | None = None):
 def module_spec(robot_path):
     """The spec the generated C was printed from (derive.codegen): for a planar robot file's path, or for
     a RobotSource (a URDF chain, or a planar file generated with --functions, reduced the same way)."""
-    from derive import derive_model, load_robot
-    from derive.codegen.spec import build_spec, select_functions
+    from derive import load_robot
+    from derive.codegen.generate import build_module
 
-    if isinstance(robot_path, RobotSource):
-        if robot_path.path.lower().endswith(".urdf"):
-            from derive.spatial.derivation import derive_spatial
-            from derive.spatial.spec import build_spatial_spec
-            from derive.urdf import load_urdf
+    if not isinstance(robot_path, RobotSource):
+        return build_module(load_robot(robot_path))
+    r = robot_path
+    if r.path.lower().endswith(".urdf"):
+        from derive.urdf import load_urdf
 
-            r = robot_path
-            chain = load_urdf(r.path, base=r.base, tip=r.tip, lock=r.lock, gravity=r.gravity, name=r.name)
-            spec = build_spatial_spec(derive_spatial(chain))
-        else:
-            robot = load_robot(robot_path.path)
-            spec = build_spec(derive_model(robot.dof), robot)
-        return spec if robot_path.functions is None else select_functions(spec, robot_path.functions)
-    robot = load_robot(robot_path)
-    return build_spec(derive_model(robot.dof), robot)
+        robot = load_urdf(r.path, base=r.base, tip=r.tip, lock=r.lock, gravity=r.gravity, name=r.name)
+    else:
+        robot = load_robot(r.path)
+    return build_module(robot, functions=r.functions)
 
 
 @cache

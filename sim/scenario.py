@@ -657,3 +657,14 @@ def parse_scenario(data, path, generated=None) -> Scenario:
 def load_scenario(path, generated=None) -> Scenario:
     """Read and validate a scenario file. Raises ScenarioError with one line."""
     return parse_scenario(load_yaml(path, ScenarioError), path, generated)
+
+
+def scenario_chain(path) -> Chain | None:
+    """The spatial chain a scenario file's `robot: {urdf: ..., tip: ...}` mapping names, read and checked as
+    parse_scenario reads it, without the rest of the file (None: the robot is a planar robot file). Raises
+    ScenarioError with one line."""
+    path = Path(path)
+    data = load_yaml(path, ScenarioError)
+    if not isinstance(data, dict) or not isinstance(data.get("robot"), dict):
+        return None
+    return _urdf_robot(_Reader(path), path, data["robot"])[0]
