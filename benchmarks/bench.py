@@ -4,7 +4,7 @@
 
 Rows (bench/README.md says what each measures and how to read it):
 - C, per state, the report's arm (generated/c/arm3.*): M + C dq + g + J (and the pose), and forward dynamics.
-  Our entries (params and folded builds, and -DARM3_VECTOR_TRIG=sleef where the CPU has AVX2 and FMA),
+  Our entries (params and folded builds, and -DARM3_VECTOR_TRIG=sleef and =mvec where the CPU has AVX2 and FMA),
   SymForce's generated C++ from a Lagrangian in its own API (benchmarks/codegen/symforce_model_terms.py, run
   under --symforce-python: make bench's build/bench/venv), CasADi's CodeGenerator on our saved functions,
   Pinocchio header-only. All built here with the same -O3 -march=native, linked into one program
@@ -52,18 +52,23 @@ PIN_DEFS = [
     "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
     "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
 ]
-BUILDS = {  # our builds of generated/c/arm3.c: name -> extra flags
-    "params": [],
-    "folded": ["-DARM3_FOLD_PARAMS"],
-    "sleef_params": ["-DARM3_VECTOR_TRIG=sleef"],
-    "sleef_folded": ["-DARM3_FOLD_PARAMS", "-DARM3_VECTOR_TRIG=sleef"],
-}
-BUILD_LABEL = {
-    "params": "params",
-    "folded": "folded",
-    "sleef_params": "params, VECTOR_TRIG=sleef",
-    "sleef_folded": "folded, VECTOR_TRIG=sleef",
-}
+# -D<ROBOT>_VECTOR_TRIG=<library> (docs/c_api.md): the library's link flags. Its builds are named
+# <library>_params and <library>_folded; suite_main.c links them under -DBENCH_<LIBRARY>.
+VECTOR_LIBRARIES = {"sleef": ["-lsleef"], "mvec": ["-lmvec"]}
+BUILDS = {"params": [], "folded": ["-DARM3_FOLD_PARAMS"]}  # our builds of generated/c/arm3.c: name -> flags
+BUILD_LABEL = {"params": "params", "folded": "folded"}
+for _lib in VECTOR_LIBRARIES:
+    BUILDS[f"{_lib}_params"] = [f"-DARM3_VECTOR_TRIG={_lib}"]
+    BUILDS[f"{_lib}_folded"] = ["-DARM3_FOLD_PARAMS", f"-DARM3_VECTOR_TRIG={_lib}"]
+    BUILD_LABEL[f"{_lib}_params"] = f"params, VECTOR_TRIG={_lib}"
+    BUILD_LABEL[f"{_lib}_folded"] = f"folded, VECTOR_TRIG={_lib}"
+
+
+def vector_library(build: str) -> str | None:
+    """The vector trig library of one of our builds' names (None for the scalar builds)."""
+    lib = build.split("_", 1)[0]
+    return lib if lib in VECTOR_LIBRARIES else None
+
 
 # What each row computes, by the id suite_main.c prints: (contender, computes).
 MT = "pose, J, M, C dq, g from q, dq"
@@ -116,8 +121,8 @@ def compile_once(cmd: list[str], inputs: list[Path], output: Path) -> Path:
 # --- building ------------------------------------------------------------------------------------------------
 
 
-def sleef_available() -> str | None:
-    """None if the VECTOR_TRIG=sleef build can run here, else why not."""
+def vector_trig_missing(library: str) -> str | None:
+    """None if the VECTOR_TRIG=<library> build can run here, else why not."""
     flags = Path("/proc/cpuinfo").read_text(errors="replace") if Path("/proc/cpuinfo").exists() else ""
     for f in ("avx2", "fma"):
         if f" {f}" not in flags:
@@ -125,12 +130,29 @@ def sleef_available() -> str | None:
     macros = run([CC, *OPT, "-dM", "-E", "-x", "c", os.devnull]).stdout
     if "__AVX2__" not in macros or "__FMA__" not in macros:
         return f"{CC} {' '.join(OPT)} defines no __AVX2__ / __FMA__"
-    probe = subprocess.run(
-        [CC, *OPT, "-E", "-x", "c", "-"], input="#include <sleef.h>\n", capture_output=True, text=True
-    )
-    if probe.returncode:
-        return "no <sleef.h> (apt-get install libsleef-dev)"
-    return None
+    if library == "sleef":
+        probe = subprocess.run(
+            [CC, *OPT, "-E", "-x", "c", "-"], input="#include <sleef.h>\n", capture_output=True, text=True
+        )
+        return "no <sleef.h> (apt-get install libsleef-dev)" if probe.returncode else None
+    found = Path(run([CC, "-print-file-name=libmvec.so"]).stdout.strip())
+    return None if found.is_absolute() and found.exists() else f"{CC} finds no libmvec.so (glibc on x86-64)"
+
+
+def vector_libraries(skipped: dict, prefix: str = "") -> list[str]:
+    """The vector trig libraries whose builds can run here; skipped[...] = why not, for the others."""
+    ok = []
+    for lib in VECTOR_LIBRARIES:
+        why = vector_trig_missing(lib)
+        if why:
+            skipped[f"{prefix}ours.*.{lib}_*"] = f"VECTOR_TRIG={lib}: {why}"
+        else:
+            ok.append(lib)
+    return ok
+
+
+def vector_link_flags(libraries: list[str]) -> list[str]:
+    return [flag for lib in libraries for flag in VECTOR_LIBRARIES[lib]]
 
 
 def build_ours(out: Path, name: str, flags: list[str], opt: list[str]) -> Path:
@@ -191,16 +213,16 @@ def symforce_codegen(out: Path, python: str) -> None:
         run([python, str(script), str(manifest), str(d), "--suffix", f"_{build}", "--forward-dynamics", *extra])
 
 
-def build_suite(out: Path, opt: list[str], sleef: bool, symforce: bool, casadi: bool, skipped: dict) -> Path:
-    """The suite program of suite_main.c with every contender that builds; skipped[prefix] = why not."""
+def build_suite(out: Path, opt: list[str], vector: list[str], symforce: bool, casadi: bool, skipped: dict) -> Path:
+    """The suite program of suite_main.c with every contender that builds (vector: the vector trig
+    libraries to link); skipped[prefix] = why not."""
     objs, defs = [], []
     inc = [f"-I{GEN / 'c'}", f"-I{ROOT / 'benchmarks' / 'codegen'}"]
     for name, flags in BUILDS.items():
-        if name.startswith("sleef") and not sleef:
+        if vector_library(name) not in (None, *vector):
             continue
         objs.append(build_ours(out, name, flags, opt))
-    if sleef:
-        defs.append("-DBENCH_SLEEF")
+    defs += [f"-DBENCH_{lib.upper()}" for lib in vector]
     objs.append(
         compile_once(
             [CC, "-std=c99", *opt, f"-I{GEN / 'c'}", "-c", str(GEN / "c" / "arm3.c"), "-o", str(out / "arm3_ref.o")],
@@ -283,7 +305,7 @@ def build_suite(out: Path, opt: list[str], sleef: bool, symforce: bool, casadi: 
         out / "suite_main.o",
     )
     exe = out / "suite"
-    run([CXX, str(main), *map(str, objs), *(["-lsleef"] if sleef else []), "-lm", "-o", str(exe)])
+    run([CXX, str(main), *map(str, objs), *vector_link_flags(vector), "-lm", "-o", str(exe)])
     return exe
 
 
@@ -610,9 +632,7 @@ def main(argv=None) -> int:
     failed = False
 
     if "c" in parts:
-        sleef_why = sleef_available()
-        if sleef_why:
-            skipped["ours.*.sleef_*"] = f"VECTOR_TRIG=sleef: {sleef_why}"
+        vector = vector_libraries(skipped)
         symforce = bool(args.symforce_python)
         if symforce:
             try:
@@ -631,7 +651,7 @@ def main(argv=None) -> int:
             skipped["casadi"] = f"CodeGenerator failed: {err}"
         log("bench: building the C contenders (-O3 -march=native)")
         casadi_ok = "casadi" not in skipped
-        exe = build_suite(BUILD / "native", OPT, sleef_why is None, symforce, casadi_ok, skipped)
+        exe = build_suite(BUILD / "native", OPT, vector, symforce, casadi_ok, skipped)
         log(f"bench: timing {args.states} states x {args.rounds} rounds")
         proc = subprocess.run([str(exe), "time", str(args.states), str(args.rounds)], capture_output=True, text=True)
         if proc.returncode not in (0, 1):
@@ -662,9 +682,7 @@ def main(argv=None) -> int:
         info["instructions_flags"] = " ".join(count_opt)
         try:
             vexe = (
-                exe
-                if count_opt == OPT
-                else build_suite(BUILD / "counted", count_opt, sleef_why is None, symforce, casadi_ok, {})
+                exe if count_opt == OPT else build_suite(BUILD / "counted", count_opt, vector, symforce, casadi_ok, {})
             )
             ok_rows = [r for r in rows if r["status"] == "ok"]
             log(f"bench: callgrind, {len(ok_rows)} contenders x {args.count_states} states")

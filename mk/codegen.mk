@@ -10,7 +10,7 @@
 #   make bench-model-terms arm3_model_terms vs the separate and _sc calls (and SymForce, SYMFORCE_PY=python;
 #                          default build/bench/venv's, mk/bench.mk)
 #   (make bench, mk/bench.mk: every contender of these rules and the peers in one table, bench/results.json)
-#   make bench-vector-trig the -DARM3_VECTOR_TRIG=sleef build vs the scalar one (VECTOR_TRIG=sleef, the only value)
+#   make bench-vector-trig the -DARM3_VECTOR_TRIG=sleef build vs the scalar one (VECTOR_TRIG=mvec: glibc's libmvec)
 
 # The robot's C name, read from a robot file's top-level "name:" key (quotes stripped): the one parse of it
 # in the make rules (mk/*.mk use $(call robot_name,FILE) and CODEGEN_ROBOT).
@@ -155,27 +155,33 @@ bench-model-terms: benchmarks/codegen/bench_model_terms.c benchmarks/codegen/ben
 ALL_TARGETS += generate bindings
 TEST_PREREQS += check-generated bindings
 
-# VECTOR_TRIG=sleef (issue 13): the host build whose plain entry points take all joints' sin/cos from
-# one SLEEF vector call (-DARM3_VECTOR_TRIG=sleef, docs/c_api.md), against the default scalar build,
+# VECTOR_TRIG=sleef or mvec (issue 13): the host build whose plain entry points take all joints' sin/cos
+# from vector calls (-DARM3_VECTOR_TRIG=<library>, docs/c_api.md), against the default scalar build,
 # both -O3 -march=native and linked into one process (the vector object's globals renamed vt_*).
-# Only where the CPU has AVX2 and FMA (/proc/cpuinfo), the compiler's -march=native defines __AVX2__
-# and __FMA__, and <sleef.h> is installed (libsleef-dev); elsewhere one line and exit status 2.
+# Only where the CPU has AVX2 and FMA (/proc/cpuinfo), the compiler's -march=native defines __AVX2__,
+# and the library is installed (sleef: <sleef.h>, libsleef-dev; mvec: glibc's libmvec.so); elsewhere
+# one line and exit status 2.
 VECTOR_TRIG ?= sleef
 VECTOR_TRIG_DIR := build/bench/vector_trig
 .PHONY: bench-vector-trig
 bench-vector-trig: benchmarks/codegen/bench_vector_trig.c benchmarks/codegen/bench_harness.h generated/c/arm3.c generated/c/arm3.h
-	@set -e; d=$(VECTOR_TRIG_DIR); opt="-O3 -march=native"; \
-	[ "$(VECTOR_TRIG)" = sleef ] || { echo "bench-vector-trig: VECTOR_TRIG=$(VECTOR_TRIG): unknown (the one there is: sleef)"; exit 2; }; \
-	for f in avx2 fma; do grep -qw $$f /proc/cpuinfo 2>/dev/null || { echo "bench-vector-trig: VECTOR_TRIG=sleef: this CPU has no $$f (/proc/cpuinfo flags)"; exit 2; }; done; \
-	$(CODEGEN_CC) $$opt -dM -E -x c /dev/null | grep -q '__AVX2__' || { echo "bench-vector-trig: VECTOR_TRIG=sleef: $(CODEGEN_CC) $$opt does not define __AVX2__"; exit 2; }; \
-	echo '#include <sleef.h>' | $(CODEGEN_CC) $$opt -E -x c - > /dev/null 2>&1 || { echo "bench-vector-trig: VECTOR_TRIG=sleef: no <sleef.h> (apt-get install libsleef-dev)"; exit 2; }; \
+	@set -e; d=$(VECTOR_TRIG_DIR)/$(VECTOR_TRIG); opt="-O3 -march=native"; vt=VECTOR_TRIG=$(VECTOR_TRIG); \
+	case "$(VECTOR_TRIG)" in sleef) link=-lsleef;; mvec) link=-lmvec;; \
+	  *) echo "bench-vector-trig: $$vt: unknown (the ones there are: sleef, mvec)"; exit 2;; esac; \
+	for f in avx2 fma; do grep -qw $$f /proc/cpuinfo 2>/dev/null || { echo "bench-vector-trig: $$vt: this CPU has no $$f (/proc/cpuinfo flags)"; exit 2; }; done; \
+	$(CODEGEN_CC) $$opt -dM -E -x c /dev/null | grep -q '__AVX2__' || { echo "bench-vector-trig: $$vt: $(CODEGEN_CC) $$opt does not define __AVX2__"; exit 2; }; \
+	if [ "$(VECTOR_TRIG)" = sleef ]; then \
+	  echo '#include <sleef.h>' | $(CODEGEN_CC) $$opt -E -x c - > /dev/null 2>&1 || { echo "bench-vector-trig: $$vt: no <sleef.h> (apt-get install libsleef-dev)"; exit 2; }; \
+	else \
+	  [ -e "$$($(CODEGEN_CC) -print-file-name=libmvec.so)" ] || { echo "bench-vector-trig: $$vt: $(CODEGEN_CC) finds no libmvec.so (glibc on x86-64)"; exit 2; }; \
+	fi; \
 	mkdir -p $$d; for build in params folded; do \
 	  fold=""; [ $$build = folded ] && fold=-DARM3_FOLD_PARAMS; \
 	  $(CODEGEN_CC) -std=c99 $$opt $$fold -Igenerated/c -c generated/c/arm3.c -o $$d/scalar_$$build.o; \
-	  $(CODEGEN_CC) -std=c99 $$opt $$fold -DARM3_VECTOR_TRIG=sleef -Igenerated/c -c generated/c/arm3.c -o $$d/vector_$$build.tmp.o; \
+	  $(CODEGEN_CC) -std=c99 $$opt $$fold -DARM3_$$vt -Igenerated/c -c generated/c/arm3.c -o $$d/vector_$$build.tmp.o; \
 	  nm -g --defined-only $$d/vector_$$build.tmp.o | awk '{print $$3" vt_"$$3}' > $$d/vector_$$build.syms; \
 	  objcopy --redefine-syms=$$d/vector_$$build.syms $$d/vector_$$build.tmp.o $$d/vector_$$build.o; \
 	  $(CODEGEN_CC) -std=c99 $$opt $$fold -Igenerated/c -c $< -o $$d/bench_$$build.o; \
-	  $(CODEGEN_CC) $$d/bench_$$build.o $$d/scalar_$$build.o $$d/vector_$$build.o -lsleef -lm -o $$d/bench_$$build; \
-	  $$d/bench_$$build $(MODEL_TERMS_STATES) $(MODEL_TERMS_ROUNDS) "gcc $$opt, $$build"; \
+	  $(CODEGEN_CC) $$d/bench_$$build.o $$d/scalar_$$build.o $$d/vector_$$build.o $$link -lm -o $$d/bench_$$build; \
+	  $$d/bench_$$build $(MODEL_TERMS_STATES) $(MODEL_TERMS_ROUNDS) "gcc $$opt, $$build, $$vt"; \
 	done

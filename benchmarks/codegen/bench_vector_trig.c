@@ -1,4 +1,4 @@
-/* The vector-trig build (-DARM3_VECTOR_TRIG=sleef: all joints' sin/cos in one SLEEF call) against
+/* The vector-trig build (-DARM3_VECTOR_TRIG=sleef or =mvec: all joints' sin/cos in vector calls) against
  * the default scalar build (one libm sincos per joint), both from q: arm3_model_terms (pose, J, M,
  * C dq, g) and arm3_forward_dynamics, per state.
  *
@@ -45,9 +45,9 @@ static void fd_vector(const double *q, const double *dq, const double *tau, cons
 /* Pairs: contender 2k is the scalar build, 2k + 1 the vector build of the same entry. */
 static const bench_contender CONTENDERS[] = {
     {"model_terms, scalar build (3 libm sincos)", mt_scalar},
-    {"model_terms, VECTOR_TRIG=sleef (1 sincosd4_u10avx2)", mt_vector},
+    {"model_terms, vector build (the label names its library)", mt_vector},
     {"forward_dynamics, scalar build", fd_scalar},
-    {"forward_dynamics, VECTOR_TRIG=sleef", fd_vector},
+    {"forward_dynamics, vector build", fd_vector},
 };
 #define K ((int)(sizeof CONTENDERS / sizeof CONTENDERS[0]))
 

@@ -20,7 +20,7 @@ Python bindings.
 
 Rows: group ``spatial.ROBOT.FUNCTION`` (C) or ``spatial.ROBOT.python``; ``pinocchio_over_ours`` is
 Pinocchio's median over the row's; ``ops`` is the op count the generated header states for the function
-(the _sc twin's for the VECTOR_TRIG=sleef builds, which run the _sc body after one vector sincos).
+(the _sc twin's for the VECTOR_TRIG=sleef and =mvec builds, which run the _sc body after the vector trig).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ ROOT = Path(__file__).resolve().parents[2]
 HERE = ROOT / "benchmarks" / "spatial"
 BUILD = ROOT / "build" / "bench" / "spatial"
 sys.path.insert(0, str(ROOT / "benchmarks"))
-import bench as suite  # noqa: E402  (run, compile_once, sleef_available, the compilers and flags)
+import bench as suite  # noqa: E402  (run, compile_once, the vector trig libraries, the compilers and flags)
 
 PIN_DEFS = [*suite.PIN_DEFS, "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]  # rnea's 7-argument visitor needs > 6
 CHECK_TOL = 1e-9
@@ -72,11 +72,9 @@ FUNCTIONS = {
     "gravity": ("gravity_torque", "computeGeneralizedGravity", "g(q)", None),
 }
 VECTOR_TRIG_TARGET = {"rnea": 10.0}
-BUILDS = {  # build -> (flags with {P} the robot's upper-case prefix, label)
-    "params": ([], "params"),
-    "folded": (["-D{P}_FOLD_PARAMS"], "folded"),
-    "sleef_params": (["-D{P}_VECTOR_TRIG=sleef"], "params, VECTOR_TRIG=sleef"),
-    "sleef_folded": (["-D{P}_FOLD_PARAMS", "-D{P}_VECTOR_TRIG=sleef"], "folded, VECTOR_TRIG=sleef"),
+BUILDS = {  # build -> (flags with {P} the robot's upper-case prefix, label): bench.py's builds of arm3
+    build: ([f.replace("ARM3", "{P}") for f in flags], suite.BUILD_LABEL[build])
+    for build, flags in suite.BUILDS.items()
 }
 PYTHON_TARGET = 50.0
 
@@ -323,14 +321,13 @@ def build_ours(out: Path, name: str, gen: Path, build: str, opt: list[str]) -> P
     return final
 
 
-def build_program(out: Path, name: str, gen: Path, dof: int, sleef: bool, pin_obj: Path, opt: list[str]) -> Path:
-    builds = [b for b in BUILDS if sleef or not b.startswith("sleef")]
+def build_program(out: Path, name: str, gen: Path, dof: int, vector: list[str], pin_obj: Path, opt: list[str]) -> Path:
+    builds = [b for b in BUILDS if suite.vector_library(b) in (None, *vector)]
     with ThreadPoolExecutor(max_workers=2) as pool:
         objs = list(pool.map(lambda b: build_ours(out, name, gen, b, opt), builds))
     c = gen / "c"
     defs = [f'-DSP_HEADER="{name}.h"', f"-DSP_PREFIX={name}", f"-DSP_N={dof}", '-DSP_PIN_MODEL="pin_model.h"']
-    if sleef:
-        defs.append("-DSP_SLEEF")
+    defs += [f"-DSP_{lib.upper()}" for lib in vector]
     src = HERE / "spatial_main.c"
     main = suite.compile_once(
         [
@@ -351,7 +348,7 @@ def build_program(out: Path, name: str, gen: Path, dof: int, sleef: bool, pin_ob
     )
     exe = out / "spatial"
     suite.run(
-        [suite.CXX, str(main), *map(str, objs), str(pin_obj), *(["-lsleef"] if sleef else []), "-lm", "-o", str(exe)]
+        [suite.CXX, str(main), *map(str, objs), str(pin_obj), *suite.vector_link_flags(vector), "-lm", "-o", str(exe)]
     )
     return exe
 
@@ -399,7 +396,7 @@ def c_rows(name: str, exe: Path, ops: dict, idents: list[str], states: int, roun
             }
             if r["id"].startswith("ours."):
                 build = r["id"].split(".")[2]
-                fn = ours_fn + ("_sc" if build.startswith("sleef") else "")
+                fn = ours_fn + ("_sc" if suite.vector_library(build) else "")
                 row.update(
                     contender=f"ours: {name}_{ours_fn}",
                     build=BUILDS[build][1],
@@ -409,7 +406,7 @@ def c_rows(name: str, exe: Path, ops: dict, idents: list[str], states: int, roun
                         "of": f"{name}_{fn}",
                     },
                 )
-                t = VECTOR_TRIG_TARGET.get(group, target) if build.startswith("sleef") else target
+                t = VECTOR_TRIG_TARGET.get(group, target) if suite.vector_library(build) else target
                 if t is not None:
                     row["target_pinocchio_over_ours"] = t
                 if row["status"] == "ok" and pin_row["status"] == "ok":
@@ -543,9 +540,7 @@ def run(
     opt = suite.OPT
     skipped: dict[str, str] = {}
     info: dict = {"spatial_states": states, "spatial_rounds": rounds, "spatial_python_batch": python_batch}
-    sleef_why = suite.sleef_available()
-    if sleef_why:
-        skipped["spatial ours.*.sleef_*"] = f"VECTOR_TRIG=sleef: {sleef_why}"
+    vector = suite.vector_libraries(skipped, prefix="spatial ")
     count_opt = opt + (["-mno-avx512f"] if " avx512f" in Path("/proc/cpuinfo").read_text() else [])
     pool = ThreadPoolExecutor(max_workers=2)  # Pinocchio's object compiles while the robots generate
     pin_jobs = {"native": pool.submit(build_pinocchio, BUILD / "native", opt)}
@@ -563,22 +558,24 @@ def run(
             dof, ops = header_info(gen / "c" / f"{name}.h", name)
             _write_if_changed(BUILD / name / "pin_model.h", pin_model_header(name, robot))
             log(
-                f"bench: spatial: building {name} (ours: {', '.join(b for b in BUILDS if not sleef_why or not b.startswith('sleef'))}; Pinocchio)"
+                f"bench: spatial: building {name} (ours: "
+                f"{', '.join(b for b in BUILDS if suite.vector_library(b) in (None, *vector))}; Pinocchio)"
             )
             try:
-                exe = build_program(BUILD / name / "native", name, gen, dof, sleef_why is None, pin_obj["native"], opt)
+                exe = build_program(BUILD / name / "native", name, gen, dof, vector, pin_obj["native"], opt)
             except RuntimeError as err:
                 raise SpatialError(f"{name}: build failed: {err}") from err
             worst = check_hand_built_model(exe, name, robot)
             info[f"spatial_{name}_model_check"] = worst
             idents = [f"pinocchio.{g}" for g in FUNCTIONS]
             for b in BUILDS:
-                if b.startswith("sleef") and sleef_why:
+                lib = suite.vector_library(b)
+                if lib and lib not in vector:
                     continue
                 for g, (fn, *_rest) in FUNCTIONS.items():
-                    if b.startswith("sleef") and f"{fn}_sc" not in ops:
+                    if lib and f"{fn}_sc" not in ops:
                         skipped[f"spatial ours.{name}.{g}.{b}"] = (
-                            f"{name}_{fn} has no _sc twin: VECTOR_TRIG=sleef does not change it"
+                            f"{name}_{fn} has no _sc twin: VECTOR_TRIG={lib} does not change it"
                         )
                         continue
                     idents.append(f"ours.{g}.{b}")
@@ -593,7 +590,7 @@ def run(
                         exe
                         if count_opt == opt
                         else build_program(
-                            BUILD / name / "counted", name, gen, dof, sleef_why is None, pin_obj["counted"], count_opt
+                            BUILD / name / "counted", name, gen, dof, vector, pin_obj["counted"], count_opt
                         )
                     )
                     ok_rows = [r for r in got if r["status"] == "ok"]

@@ -22,7 +22,7 @@
  *        spatial dump ID [STATES]           ID's output at the first states, one JSON object per line
  *        spatial list                       every contender's id
  * Compile-time: -DSP_HEADER='"<robot>.h"' -DSP_PREFIX=<robot> -DSP_N=<dof> -DSP_PIN_MODEL='"pin_model.h"'
- * (the robot's sp_pin_model SP_PIN_MODEL_DATA), -DSP_SLEEF (the VECTOR_TRIG=sleef builds are linked).
+ * (the robot's sp_pin_model SP_PIN_MODEL_DATA), -DSP_SLEEF, -DSP_MVEC (the VECTOR_TRIG=sleef, =mvec builds are linked).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -55,6 +55,10 @@ OURS(folded)
 OURS(sleef_params)
 OURS(sleef_folded)
 #endif
+#ifdef SP_MVEC
+OURS(mvec_params)
+OURS(mvec_folded)
+#endif
 int pin_setup(const sp_pin_model *m);
 sp_fn pin_rnea, pin_crba, pin_aba, pin_jacobian, pin_coriolis, pin_gravity;
 
@@ -79,6 +83,10 @@ static const sp_contender CONTENDERS[] = {
 #ifdef SP_SLEEF
     BUILD_ROWS(sleef_params),
     BUILD_ROWS(sleef_folded),
+#endif
+#ifdef SP_MVEC
+    BUILD_ROWS(mvec_params),
+    BUILD_ROWS(mvec_folded),
 #endif
 };
 #define K ((int)(sizeof CONTENDERS / sizeof CONTENDERS[0]))

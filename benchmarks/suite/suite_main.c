@@ -16,7 +16,7 @@
  *        suite count ID [states]           contender ID once over the states, in suite_count_loop
  *                                          (valgrind --tool=callgrind --toggle-collect=suite_count_loop)
  *        suite list                        the contenders' ids
- * Compile-time: -DBENCH_SLEEF, -DBENCH_SYMFORCE, -DBENCH_CASADI, -DBENCH_PINOCCHIO add those contenders.
+ * Compile-time: -DBENCH_SLEEF, -DBENCH_MVEC, -DBENCH_SYMFORCE, -DBENCH_CASADI, -DBENCH_PINOCCHIO add those contenders.
  */
 #include "bench_harness.h"
 
@@ -34,6 +34,10 @@ OURS(folded)
 #ifdef BENCH_SLEEF
 OURS(sleef_params)
 OURS(sleef_folded)
+#endif
+#ifdef BENCH_MVEC
+OURS(mvec_params)
+OURS(mvec_folded)
 #endif
 #ifdef BENCH_SYMFORCE
 void symforce_model_terms_params(const double *q, const double *dq, const arm3_params *p, double *out);
@@ -82,6 +86,10 @@ static const suite_contender CONTENDERS[] = {
     {"ours.model_terms.sleef_params", "model_terms", sleef_params_ours_model_terms},
     {"ours.model_terms.sleef_folded", "model_terms", sleef_folded_ours_model_terms},
 #endif
+#ifdef BENCH_MVEC
+    {"ours.model_terms.mvec_params", "model_terms", mvec_params_ours_model_terms},
+    {"ours.model_terms.mvec_folded", "model_terms", mvec_folded_ours_model_terms},
+#endif
 #ifdef BENCH_SYMFORCE
     {"symforce.model_terms.params", "model_terms", sf_mt_params},
     {"symforce.model_terms.folded", "model_terms", sf_mt_folded},
@@ -98,6 +106,10 @@ static const suite_contender CONTENDERS[] = {
 #ifdef BENCH_SLEEF
     {"ours.forward_dynamics.sleef_params", "forward_dynamics", sleef_params_ours_forward_dynamics},
     {"ours.forward_dynamics.sleef_folded", "forward_dynamics", sleef_folded_ours_forward_dynamics},
+#endif
+#ifdef BENCH_MVEC
+    {"ours.forward_dynamics.mvec_params", "forward_dynamics", mvec_params_ours_forward_dynamics},
+    {"ours.forward_dynamics.mvec_folded", "forward_dynamics", mvec_folded_ours_forward_dynamics},
 #endif
 #ifdef BENCH_SYMFORCE
     {"symforce.forward_dynamics.params", "forward_dynamics", symforce_forward_dynamics_params},

@@ -27,24 +27,42 @@
 #endif
 
 #ifdef ARM3_VECTOR_TRIG
-/* Host builds only (docs/c_api.md): -DARM3_VECTOR_TRIG=sleef makes every plain entry point that has
- * an _sc twin compute all its joints' sin/cos in one SLEEF call per 4 joints (8 in float),
- * Sleef_sincosd4_u10avx2 / Sleef_sincosf8_u10avx2, SLEEF's documented bound 1.0 ulp for |q| <= 1e299
- * (1e28 in float), NaN -> NaN; then it runs the _sc body. Link with -lsleef. Without the macro none of
- * this is compiled: the default build is the portable C99 one. */
+/* Host builds only (docs/c_api.md): -DARM3_VECTOR_TRIG=<library> makes every plain entry point that
+ * has an _sc twin compute all its joints' sin/cos in one vector call per 4 joints (8 in float), then run
+ * the _sc body. Without the macro none of this is compiled: the default build is the portable C99 one.
+ *   sleef: Sleef_sincosd4_u10avx2 / Sleef_sincosf8_u10avx2, SLEEF's documented bound 1.0 ulp for
+ *          |q| <= 1e299 (1e28 in float), NaN -> NaN; needs AVX2 and FMA; link with -lsleef.
+ *   mvec:  glibc's libmvec, _ZGVdN4v_sin and _ZGVdN4v_cos (_ZGVdN8v_sinf, _cosf), the AVX2 variants
+ *          (the vector function ABI's "d" ISA), documented <= 4 ulp, NaN -> NaN; needs AVX2 and glibc
+ *          on x86-64; link with -lmvec. */
 #define ARM3_VECTOR_TRIG_IS_sleef 1
+#define ARM3_VECTOR_TRIG_IS_mvec 2
+#define ARM3_VECTOR_TRIG_LIBRARY ARM3_PASTE(ARM3_VECTOR_TRIG_IS_, ARM3_VECTOR_TRIG)
 #define ARM3_VECTOR_REAL_IS_double 1
-#if !ARM3_PASTE(ARM3_VECTOR_TRIG_IS_, ARM3_VECTOR_TRIG)
-#error "ARM3_VECTOR_TRIG: unknown vector trig library (the one there is: -DARM3_VECTOR_TRIG=sleef)"
-#elif !defined(__AVX2__) || !defined(__FMA__)
+#if !ARM3_VECTOR_TRIG_LIBRARY
+#error "ARM3_VECTOR_TRIG: unknown vector trig library (the ones there are: -DARM3_VECTOR_TRIG=sleef, -DARM3_VECTOR_TRIG=mvec)"
+#elif ARM3_VECTOR_TRIG_LIBRARY == 1 && (!defined(__AVX2__) || !defined(__FMA__))
 #error "ARM3_VECTOR_TRIG=sleef needs AVX2 and FMA: compile with -mavx2 -mfma, or -march=native on a CPU that has them"
+#elif ARM3_VECTOR_TRIG_LIBRARY == 2 && !defined(__AVX2__)
+#error "ARM3_VECTOR_TRIG=mvec needs AVX2: compile with -mavx2, or -march=native on a CPU that has it"
+#elif ARM3_VECTOR_TRIG_LIBRARY == 2 && (!defined(__GLIBC__) || !defined(__x86_64__))
+#error "ARM3_VECTOR_TRIG=mvec needs glibc's libmvec on x86-64 (use -DARM3_VECTOR_TRIG=sleef elsewhere)"
 #elif !ARM3_PASTE(ARM3_REAL_IS_, ARM3_REAL) && !ARM3_PASTE(ARM3_VECTOR_REAL_IS_, ARM3_REAL)
-#error "ARM3_VECTOR_TRIG=sleef needs ARM3_REAL double or float"
+#error "ARM3_VECTOR_TRIG needs ARM3_REAL double or float"
 #else
 /* Set only here: after an #error above the entry points keep their scalar bodies (one message). */
 #define ARM3_VECTOR_TRIG_ON 1
 #include <immintrin.h>
+#if ARM3_VECTOR_TRIG_LIBRARY == 1
 #include <sleef.h>
+#else
+/* libmvec's entry points, declared as glibc's vector function ABI names them (math.h declares them only
+ * under OpenMP SIMD and -ffast-math, which this file is not built with). */
+__m256d _ZGVdN4v_sin(__m256d x);
+__m256d _ZGVdN4v_cos(__m256d x);
+__m256 _ZGVdN8v_sinf(__m256 x);
+__m256 _ZGVdN8v_cosf(__m256 x);
+#endif
 
 /* sin_q[i], cos_q[i] of every joint, written as whole vectors: both arrays hold ARM3_VECTOR_LANES
  * entries (the joints, then lanes of sin 0, cos 1 that nobody reads). Whole-vector stores, read back as
@@ -53,17 +71,29 @@
 #define ARM3_VECTOR_LANES 8
 static void arm3_joint_sincos(const arm3_real q[3], arm3_real sin_q[ARM3_VECTOR_LANES], arm3_real cos_q[ARM3_VECTOR_LANES])
 {
-    const Sleef___m256_2 r0 = Sleef_sincosf8_u10avx2(_mm256_setr_ps(q[0], q[1], q[2], 0.0f, 0.0f, 0.0f, 0.0f, 0.0f));
+    const __m256 q0 = _mm256_setr_ps(q[0], q[1], q[2], 0.0f, 0.0f, 0.0f, 0.0f, 0.0f);
+#if ARM3_VECTOR_TRIG_LIBRARY == 1
+    const Sleef___m256_2 r0 = Sleef_sincosf8_u10avx2(q0);
     _mm256_storeu_ps(sin_q + 0, r0.x);
     _mm256_storeu_ps(cos_q + 0, r0.y);
+#else
+    _mm256_storeu_ps(sin_q + 0, _ZGVdN8v_sinf(q0));
+    _mm256_storeu_ps(cos_q + 0, _ZGVdN8v_cosf(q0));
+#endif
 }
 #else
 #define ARM3_VECTOR_LANES 4
 static void arm3_joint_sincos(const arm3_real q[3], arm3_real sin_q[ARM3_VECTOR_LANES], arm3_real cos_q[ARM3_VECTOR_LANES])
 {
-    const Sleef___m256d_2 r0 = Sleef_sincosd4_u10avx2(_mm256_setr_pd(q[0], q[1], q[2], 0.0));
+    const __m256d q0 = _mm256_setr_pd(q[0], q[1], q[2], 0.0);
+#if ARM3_VECTOR_TRIG_LIBRARY == 1
+    const Sleef___m256d_2 r0 = Sleef_sincosd4_u10avx2(q0);
     _mm256_storeu_pd(sin_q + 0, r0.x);
     _mm256_storeu_pd(cos_q + 0, r0.y);
+#else
+    _mm256_storeu_pd(sin_q + 0, _ZGVdN4v_sin(q0));
+    _mm256_storeu_pd(cos_q + 0, _ZGVdN4v_cos(q0));
+#endif
 }
 #endif
 #endif

@@ -7,9 +7,10 @@
  * Scalar type: ARM3_REAL (double; -DARM3_REAL=float for single precision).
  * -DARM3_FOLD_PARAMS compiles the robot file's parameters in as constants;
  * the parameter pointer is then ignored and may be NULL.
- * -DARM3_VECTOR_TRIG=sleef (host builds with AVX2 and FMA, link -lsleef): the plain entry
- * points that have an _sc twin take all joints' sin/cos from one SLEEF vector call (1.0 ulp);
- * see docs/c_api.md. The default build is portable C99 and needs no SLEEF.
+ * -DARM3_VECTOR_TRIG=sleef (host builds with AVX2 and FMA, link -lsleef; 1.0 ulp) or =mvec
+ * (glibc's libmvec, AVX2 on x86-64, link -lmvec; <= 4 ulp): the plain entry points that have an _sc
+ * twin take all joints' sin/cos from vector calls; see docs/c_api.md. The default build is portable
+ * C99 and needs neither.
  */
 #ifndef ARM3_H
 #define ARM3_H
