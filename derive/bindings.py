@@ -42,8 +42,12 @@ SIMD = [
     "-fno-builtin-sinf",
     "-fno-builtin-cosf",
     "-fno-semantic-interposition",
+    # A spatial arm's larger functions (the Panda's inverse dynamics, forward dynamics, Coriolis matrix)
+    # inline into their batch loops, and are vectorised, only above GCC's default limit: at 1,000 insns
+    # each state was one scalar call (Panda inverse dynamics 435 ns per state; at 20,000: 90 ns). The
+    # planar arms' library is the same at either limit; the Panda's compiles in 53 s instead of 30.
     "--param",
-    "max-inline-insns-auto=1000",
+    "max-inline-insns-auto=20000",
 ]
 
 

@@ -39,6 +39,7 @@ import urdf_helpers  # noqa: E402
 N_STATES = 120  # seeded states per arm (>= 100)
 PARALLEL = 2  # generations at once when the session holds only the spatial tests
 BANK_MODULES = (
+    "test_spatial_bindings",
     "test_spatial_control",
     "test_spatial_dynamics",
     "test_spatial_mujoco",

@@ -437,7 +437,9 @@ def python_rows(name: str, robot: Robot, gen: Path, batch: int, rounds: int, ski
     qs, dqs, xs = list(Q), list(DQ), list(X)  # the rows, split outside the timing
     mods = {"numpy": _load_module(gen / "python" / f"{name}.py", f"bench_spatial_{name}")}
     try:
-        lib, sources = gen / "python" / f"lib{name}.so", list((gen / "c").glob(f"{name}*.[ch]"))
+        # rebuilt when the C or the recipe (derive/bindings.py: flags, inlining limit) is newer
+        lib = gen / "python" / f"lib{name}.so"
+        sources = [*(gen / "c").glob(f"{name}*.[ch]"), ROOT / "derive" / "bindings.py"]
         if not lib.exists() or any(lib.stat().st_mtime < s.stat().st_mtime for s in sources):
             log(f"bench: spatial: python -m derive.bindings --out {gen} --robot {name}")
             suite.run([sys.executable, "-m", "derive.bindings", "--out", str(gen), "--robot", name], cwd=ROOT)
