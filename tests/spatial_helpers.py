@@ -81,6 +81,11 @@ BUILDS = {
 OPT = {"double": "-O2", "float": "-O0"}
 
 
+# Arms whose bindings library the bank builds too (python -m derive.bindings's command, the SIMD build where
+# this host has it), for tests/test_spatial_bindings.py: its compile runs beside the session's other tests.
+BINDINGS_ARMS = ("mixed4",)
+
+
 def build_command(c_dir: Path, name: str, out: Path, real: str, fold: bool) -> list:
     """gcc with the project's strict flags (-Werror: a warning fails the build), OPT[real], as a shared library."""
     flags = [*h.STRICT, OPT[real], *h.build_flags(name.upper(), real, fold)]
@@ -99,11 +104,17 @@ def generate_and_build(key: str, out: Path, mutate=None) -> dict:
     generate(chain, out, force=True)
     t_gen = time.perf_counter() - t0
     c_dir = out / "c"
-    builds = {}
+    jobs = []
     for build, (real, fold) in BUILDS.items():
         lib = out / "build" / f"lib{chain.name}_{build}.so"
+        jobs.append((build, lib, build_command(c_dir, chain.name, lib, real, fold)))
+    if key in BINDINGS_ARMS and h.bindings_recipe(out, chain.name).simd:
+        lib = out / "build" / f"lib{chain.name}_bindings.so"
+        jobs.append(("bindings", lib, h.bindings_command(c_dir, chain.name, lib)))
+    builds = {}
+    for build, lib, command in jobs:
         lib.parent.mkdir(parents=True, exist_ok=True)
-        cmd = [str(x) for x in build_command(c_dir, chain.name, lib, real, fold)]
+        cmd = [str(x) for x in command]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         ok = proc.returncode == 0 and not proc.stderr.strip()  # -Werror; any other diagnostic fails too
         log = " ".join(cmd) + ("" if ok else f"\nexit {proc.returncode}\n{proc.stderr[:4000]}")
@@ -179,8 +190,9 @@ class Bank:
 
     @classmethod
     def for_session(cls, session, root: Path) -> Bank:
-        """The arms the collected tests of BANK_MODULES ask for (their "key" parameter), in collection order;
-        an arm whose URDF is not installed is left out (its tests skip)."""
+        """The arms the collected tests of BANK_MODULES ask for (their "key" parameter), in the order of ARMS
+        (the Panda first: the firmware and simulator tests, collected earlier, wait on it); an arm whose URDF
+        is not installed is left out (its tests skip)."""
         import pytest
 
         order = []
@@ -196,6 +208,7 @@ class Bank:
                 except pytest.skip.Exception:  # not installed
                     continue
                 order.append(key)
+        order.sort(key=ARMS.index)
         # with other tests in the session, one core stays theirs: the bank overlaps them, one arm at a time
         others = any(getattr(getattr(i, "module", None), "__name__", None) not in BANK_MODULES for i in session.items)
         return cls(root, order, parallel=1 if others else PARALLEL)

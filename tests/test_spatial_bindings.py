@@ -17,6 +17,7 @@ session's mixed4 chain (tests/spatial_helpers.Bank: four joints, one of them pri
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import codegen_helpers as h
 import numpy as np
@@ -38,14 +39,15 @@ TOLERANCE = {"nullspace_projector": 1e-10, "nullspace_damping": 1e-10}
 
 
 @pytest.fixture(scope="module")
-def libraries(spatial_bank, tmp_path_factory):
-    """(the arm, the bindings library as python -m derive.bindings builds it, the portable build)."""
+def libraries(spatial_bank):
+    """(the arm, the bindings library as python -m derive.bindings builds it, the portable build); the bank
+    compiles the library with the arm (spatial_helpers.BINDINGS_ARMS)."""
     arm = spatial_bank.arm(KEY)
-    recipe = h.bindings_recipe(arm.folder, arm.name)
-    if not recipe.simd:
+    if not h.bindings_recipe(arm.folder, arm.name).simd:
         pytest.skip("python -m derive.bindings builds the portable library here (not GCC on x86-64 glibc)")
-    lib = tmp_path_factory.mktemp("spatial_bindings") / f"lib{arm.name}.so"
-    h.compile_all([h.bindings_command(arm.folder / "c", arm.name, lib)])
+    built = arm.build("bindings")
+    assert built["ok"], f"the bindings library of {KEY} failed to build:\n{built['log'][-3000:]}"
+    lib = Path(built["path"])
     return arm, lib, CLibrary(arm.folder, arm.manifest, lib, "double", False), arm.target("c_double")
 
 
