@@ -124,12 +124,14 @@ def compile_once(cmd: list[str], inputs: list[Path], output: Path) -> Path:
 def vector_trig_missing(library: str) -> str | None:
     """None if the VECTOR_TRIG=<library> build can run here, else why not."""
     flags = Path("/proc/cpuinfo").read_text(errors="replace") if Path("/proc/cpuinfo").exists() else ""
-    for f in ("avx2", "fma"):
+    needs = ("avx2", "fma") if library == "sleef" else ("avx2",)  # the template's #error conditions
+    for f in needs:
         if f" {f}" not in flags:
             return f"this CPU has no {f} (/proc/cpuinfo)"
     macros = run([CC, *OPT, "-dM", "-E", "-x", "c", os.devnull]).stdout
-    if "__AVX2__" not in macros or "__FMA__" not in macros:
-        return f"{CC} {' '.join(OPT)} defines no __AVX2__ / __FMA__"
+    missing = [m for m in (f"__{f.upper()}__" for f in needs) if m not in macros]
+    if missing:
+        return f"{CC} {' '.join(OPT)} defines no {' / '.join(missing)}"
     if library == "sleef":
         probe = subprocess.run(
             [CC, *OPT, "-E", "-x", "c", "-"], input="#include <sleef.h>\n", capture_output=True, text=True

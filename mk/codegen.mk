@@ -158,7 +158,7 @@ TEST_PREREQS += check-generated bindings
 # VECTOR_TRIG=sleef or mvec (issue 13): the host build whose plain entry points take all joints' sin/cos
 # from vector calls (-DARM3_VECTOR_TRIG=<library>, docs/c_api.md), against the default scalar build,
 # both -O3 -march=native and linked into one process (the vector object's globals renamed vt_*).
-# Only where the CPU has AVX2 and FMA (/proc/cpuinfo), the compiler's -march=native defines __AVX2__,
+# Only where the CPU has AVX2 (and FMA, for sleef; /proc/cpuinfo), the compiler's -march=native defines __AVX2__,
 # and the library is installed (sleef: <sleef.h>, libsleef-dev; mvec: glibc's libmvec.so); elsewhere
 # one line and exit status 2.
 VECTOR_TRIG ?= sleef
@@ -168,7 +168,8 @@ bench-vector-trig: benchmarks/codegen/bench_vector_trig.c benchmarks/codegen/ben
 	@set -e; d=$(VECTOR_TRIG_DIR)/$(VECTOR_TRIG); opt="-O3 -march=native"; vt=VECTOR_TRIG=$(VECTOR_TRIG); \
 	case "$(VECTOR_TRIG)" in sleef) link=-lsleef;; mvec) link=-lmvec;; \
 	  *) echo "bench-vector-trig: $$vt: unknown (the ones there are: sleef, mvec)"; exit 2;; esac; \
-	for f in avx2 fma; do grep -qw $$f /proc/cpuinfo 2>/dev/null || { echo "bench-vector-trig: $$vt: this CPU has no $$f (/proc/cpuinfo flags)"; exit 2; }; done; \
+	needs="avx2 fma"; [ "$(VECTOR_TRIG)" = mvec ] && needs=avx2; \
+	for f in $$needs; do grep -qw $$f /proc/cpuinfo 2>/dev/null || { echo "bench-vector-trig: $$vt: this CPU has no $$f (/proc/cpuinfo flags)"; exit 2; }; done; \
 	$(CODEGEN_CC) $$opt -dM -E -x c /dev/null | grep -q '__AVX2__' || { echo "bench-vector-trig: $$vt: $(CODEGEN_CC) $$opt does not define __AVX2__"; exit 2; }; \
 	if [ "$(VECTOR_TRIG)" = sleef ]; then \
 	  echo '#include <sleef.h>' | $(CODEGEN_CC) $$opt -E -x c - > /dev/null 2>&1 || { echo "bench-vector-trig: $$vt: no <sleef.h> (apt-get install libsleef-dev)"; exit 2; }; \
