@@ -122,23 +122,26 @@ def compile_once(cmd: list[str], inputs: list[Path], output: Path) -> Path:
 
 
 def vector_trig_missing(library: str) -> str | None:
-    """None if the VECTOR_TRIG=<library> build can run here, else why not."""
-    flags = Path("/proc/cpuinfo").read_text(errors="replace") if Path("/proc/cpuinfo").exists() else ""
-    needs = ("avx2", "fma") if library == "sleef" else ("avx2",)  # the template's #error conditions
-    for f in needs:
-        if f" {f}" not in flags:
-            return f"this CPU has no {f} (/proc/cpuinfo)"
-    macros = run([CC, *OPT, "-dM", "-E", "-x", "c", os.devnull]).stdout
-    missing = [m for m in (f"__{f.upper()}__" for f in needs) if m not in macros]
-    if missing:
-        return f"{CC} {' '.join(OPT)} defines no {' / '.join(missing)}"
-    if library == "sleef":
-        probe = subprocess.run(
-            [CC, *OPT, "-E", "-x", "c", "-"], input="#include <sleef.h>\n", capture_output=True, text=True
-        )
-        return "no <sleef.h> (apt-get install libsleef-dev)" if probe.returncode else None
-    found = Path(run([CC, "-print-file-name=libmvec.so"]).stdout.strip())
-    return None if found.is_absolute() and found.exists() else f"{CC} finds no libmvec.so (glibc on x86-64)"
+    """None if the VECTOR_TRIG=<library> build can run here, else why not: the generated file's own
+    #error line (what -march=native lacks, an unknown library), a missing header, or no libmvec.so."""
+    probe = subprocess.run(
+        [CC, "-std=c99", *OPT, f"-DARM3_VECTOR_TRIG={library}", f"-I{GEN / 'c'}", "-E", "-o", os.devnull]
+        + [str(GEN / "c" / "arm3.c")],
+        capture_output=True,
+        text=True,
+    )
+    if probe.returncode:
+        errors = [
+            line.split("error:", 1)[1].strip().removeprefix("#error").strip(' "')
+            for line in probe.stderr.splitlines()
+            if "error:" in line
+        ]
+        return errors[0] if errors else f"{CC} -E failed: {probe.stderr.strip()[:200]}"
+    if library == "mvec":
+        found = Path(run([CC, "-print-file-name=libmvec.so"]).stdout.strip())
+        if not (found.is_absolute() and found.exists()):
+            return f"{CC} finds no libmvec.so (glibc on x86-64)"
+    return None
 
 
 def vector_libraries(skipped: dict, prefix: str = "") -> list[str]:

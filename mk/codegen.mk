@@ -158,9 +158,9 @@ TEST_PREREQS += check-generated bindings
 # VECTOR_TRIG=sleef or mvec (issue 13): the host build whose plain entry points take all joints' sin/cos
 # from vector calls (-DARM3_VECTOR_TRIG=<library>, docs/c_api.md), against the default scalar build,
 # both -O3 -march=native and linked into one process (the vector object's globals renamed vt_*).
-# Only where the CPU has AVX2 (and FMA, for sleef; /proc/cpuinfo), the compiler's -march=native defines __AVX2__,
-# and the library is installed (sleef: <sleef.h>, libsleef-dev; mvec: glibc's libmvec.so); elsewhere
-# one line and exit status 2.
+# Only where the generated file's own #error lines let the build through under -march=native (AVX2, and
+# FMA for sleef), the header is there (sleef: <sleef.h>, libsleef-dev) and, for mvec, glibc's libmvec.so;
+# elsewhere the reason in one line and exit status 2.
 VECTOR_TRIG ?= sleef
 VECTOR_TRIG_DIR := build/bench/vector_trig
 .PHONY: bench-vector-trig
@@ -168,15 +168,13 @@ bench-vector-trig: benchmarks/codegen/bench_vector_trig.c benchmarks/codegen/ben
 	@set -e; d=$(VECTOR_TRIG_DIR)/$(VECTOR_TRIG); opt="-O3 -march=native"; vt=VECTOR_TRIG=$(VECTOR_TRIG); \
 	case "$(VECTOR_TRIG)" in sleef) link=-lsleef;; mvec) link=-lmvec;; \
 	  *) echo "bench-vector-trig: $$vt: unknown (the ones there are: sleef, mvec)"; exit 2;; esac; \
-	needs="avx2 fma"; [ "$(VECTOR_TRIG)" = mvec ] && needs=avx2; \
-	for f in $$needs; do grep -qw $$f /proc/cpuinfo 2>/dev/null || { echo "bench-vector-trig: $$vt: this CPU has no $$f (/proc/cpuinfo flags)"; exit 2; }; done; \
-	$(CODEGEN_CC) $$opt -dM -E -x c /dev/null | grep -q '__AVX2__' || { echo "bench-vector-trig: $$vt: $(CODEGEN_CC) $$opt does not define __AVX2__"; exit 2; }; \
-	if [ "$(VECTOR_TRIG)" = sleef ]; then \
-	  echo '#include <sleef.h>' | $(CODEGEN_CC) $$opt -E -x c - > /dev/null 2>&1 || { echo "bench-vector-trig: $$vt: no <sleef.h> (apt-get install libsleef-dev)"; exit 2; }; \
-	else \
+	mkdir -p $$d; \
+	if ! $(CODEGEN_CC) -std=c99 $$opt -DARM3_$$vt -Igenerated/c -E -o /dev/null generated/c/arm3.c 2> $$d/probe.log; then \
+	  echo "bench-vector-trig: $$vt: $$(grep -m1 -o 'error: .*' $$d/probe.log | sed 's/^error: //; s/^#error //; s/"//g')"; exit 2; fi; \
+	if [ "$(VECTOR_TRIG)" = mvec ]; then \
 	  [ -e "$$($(CODEGEN_CC) -print-file-name=libmvec.so)" ] || { echo "bench-vector-trig: $$vt: $(CODEGEN_CC) finds no libmvec.so (glibc on x86-64)"; exit 2; }; \
 	fi; \
-	mkdir -p $$d; for build in params folded; do \
+	for build in params folded; do \
 	  fold=""; [ $$build = folded ] && fold=-DARM3_FOLD_PARAMS; \
 	  $(CODEGEN_CC) -std=c99 $$opt $$fold -Igenerated/c -c generated/c/arm3.c -o $$d/scalar_$$build.o; \
 	  $(CODEGEN_CC) -std=c99 $$opt $$fold -DARM3_$$vt -Igenerated/c -c generated/c/arm3.c -o $$d/vector_$$build.tmp.o; \

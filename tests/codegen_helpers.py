@@ -218,16 +218,26 @@ HOSTILE_PERIOD = 8  # by state index i: i % 8 == 3 huge angles, == 5 a NaN, == 6
 
 
 def hostile_inputs(fn: FunctionSpec, n: int, seed: int, count: int) -> dict[str, np.ndarray]:
-    """sample_inputs (with its singular states) where, by state index i, i % 8 == 3 has
-    every joint angle at +-[0.5, 1] x 1e30, i % 8 == 5 one input entry NaN and
-    i % 8 == 6 one entry +-Inf; the poisoned entry rotates over every input entry."""
+    """sample_inputs (with its singular states), made hostile by poison_states."""
     out = sample_inputs(fn, n, seed, count)
-    entries = [(arg.name, j) for arg in fn.inputs for j in range(max(arg.size, 1))]
+    return poison_states(out, [(arg.name, max(arg.size, 1)) for arg in fn.inputs], np.ones(n, bool), seed)
+
+
+def poison_states(
+    out: dict[str, np.ndarray], sizes: list[tuple[str, int]], revolute: np.ndarray, seed: int
+) -> dict[str, np.ndarray]:
+    """Inputs out ({name: (count, *shape)}, entries per input in sizes) made hostile in place: by state
+    index i, i % 8 == 3 has every revolute joint's angle at +-[0.5, 1] x 1e30 (a prismatic joint keeps
+    its value: 1e30 m is no state), i % 8 == 5 one input entry NaN and i % 8 == 6 one entry +-Inf; the
+    poisoned entry rotates over every input entry."""
+    count, n = next(iter(out.values())).shape[0], revolute.size
+    entries = [(name, j) for name, size in sizes for j in range(size)]
     rng = np.random.default_rng(seed + 1)
     for i in range(count):
         kind = i % HOSTILE_PERIOD
         if kind == 3 and "q" in out:
-            out["q"][i] = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 1.0, n) * HUGE_ANGLE
+            huge = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 1.0, n) * HUGE_ANGLE
+            out["q"][i] = np.where(revolute, huge, out["q"][i])
         elif kind in (5, 6):
             name, j = entries[(i // HOSTILE_PERIOD) % len(entries)]
             flat = out[name].reshape(count, -1)  # a view: writes land in out[name]

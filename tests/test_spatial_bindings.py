@@ -30,7 +30,6 @@ KEY = "mixed4"
 # Functions of mixed4 whose per-state body is above 1,000 insns and has no branch: vectorised only when
 # the inlining limit lets them inline into their batch loop.
 LARGE = ("forward_dynamics", "mass_coriolis_gravity", "model_terms", "nullspace_projector", "observer_step")
-HUGE_ANGLE = 1e30
 # Normwise relative tolerance; the dynamically consistent projector (and the damping law built on it)
 # inverts J M^-1 J^T + lam^2 I, which for mixed4's 6 x 4 J has rank 4 of 6 before the damping: its
 # conditioning amplifies libmvec's few ulps of sin/cos (measured 3.0e-12 and 7.8e-12; every other
@@ -52,23 +51,10 @@ def libraries(spatial_bank):
 
 
 def _inputs(spec: dict, revolute: np.ndarray, count: int, seed: int) -> dict[str, np.ndarray]:
-    """Seeded inputs by argument name (codegen_helpers.RANGES), then the hostile states: by state index i,
-    i % 8 == 3 every revolute joint's angle at +-[0.5, 1] x 1e30 (a prismatic joint keeps its seeded
-    value: 1e30 m is no state), i % 8 == 5 one entry NaN, i % 8 == 6 one +-Inf."""
+    """Seeded inputs by argument name (codegen_helpers.RANGES), made hostile by codegen_helpers.poison_states."""
     rng = np.random.default_rng(seed)
-    n = revolute.size
     out = {a["name"]: rng.uniform(*h.RANGES.get(a["name"], (-1.0, 1.0)), (count, *a["shape"])) for a in spec["inputs"]}
-    entries = [(a["name"], j) for a in spec["inputs"] for j in range(max(int(np.prod(a["shape"])), 1))]
-    for i in range(count):
-        kind = i % 8
-        if kind == 3 and "q" in out:
-            huge = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 1.0, n) * HUGE_ANGLE
-            out["q"][i] = np.where(revolute, huge, out["q"][i])
-        elif kind in (5, 6):
-            name, j = entries[(i // 8) % len(entries)]
-            flat = out[name].reshape(count, -1)
-            flat[i, j] = np.nan if kind == 5 else rng.choice([-np.inf, np.inf])
-    return out
+    return h.poison_states(out, [(a["name"], max(int(np.prod(a["shape"])), 1)) for a in spec["inputs"]], revolute, seed)
 
 
 @pytest.mark.parametrize("key", [KEY])
