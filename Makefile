@@ -38,8 +38,11 @@ venv: $(VENV_STAMP)
 
 all: deps venv $(ALL_TARGETS)
 
+# The suite runs on TEST_WORKERS pytest-xdist processes (default: the CPUs, at most 4; 0 runs it in this
+# process), each test module on one worker (tests/conftest.py: the groups).
+TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 test: deps venv $(TEST_PREREQS)
-	$(PY) -m pytest -q $(PYTEST_ARGS)
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 # Removes a build folder only when it lies inside build/ (SIM_BUILD=, FW_BUILD=
 # may point elsewhere, at folders the tool does not own).

@@ -14,6 +14,30 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+# `make test` runs the suite on pytest-xdist workers with --dist loadgroup. Every test module is a group
+# of its own (all its tests on one worker, its module fixtures built once), except that the modules named
+# here share one: they use one session fixture (arm4_generated; the arm3 bindings libraries that
+# codegen_helpers compiles once per process), or one of them checks that a folder the others write to
+# (the simulator's cache) is left unchanged while it runs.
+SHARED_GROUPS = {
+    "test_codegen_arm4": "arm4",
+    "test_firmware_other_robot": "arm4",
+    "test_sim_manifest": "arm4",
+    "test_sim_other_robot": "arm4",
+    "test_codegen_make_bindings": "arm3-bindings",
+    "test_codegen_equality": "arm3-bindings",
+    "test_nan_inputs": "arm3-bindings",
+}
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the marks
+def pytest_collection_modifyitems(config, items):
+    if not getattr(config.option, "loadgroup", False):  # set in each worker of a --dist loadgroup run
+        return
+    for item in items:
+        module = item.module.__name__ if getattr(item, "module", None) else item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(SHARED_GROUPS.get(module, module)))
+
 
 @pytest.fixture(scope="session", autouse=True)
 def spatial_bank(request, tmp_path_factory):
@@ -22,7 +46,7 @@ def spatial_bank(request, tmp_path_factory):
     without spatial tests starts nothing)."""
     import spatial_helpers
 
-    bank = spatial_helpers.Bank.for_session(request.session, tmp_path_factory.mktemp("spatial"))
+    bank = spatial_helpers.Bank.for_session(request.session, tmp_path_factory)
     yield bank
     bank.close()
 
