@@ -42,7 +42,7 @@ all: deps venv $(ALL_TARGETS)
 # process), each test module on one worker (tests/conftest.py: the groups).
 TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 test: deps venv $(TEST_PREREQS)
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 
 # Removes a build folder only when it lies inside build/ (SIM_BUILD=, FW_BUILD=
 # may point elsewhere, at folders the tool does not own).

@@ -14,12 +14,14 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-# `make test` runs the suite on pytest-xdist workers with --dist loadgroup. Every test module is a group
-# of its own (all its tests on one worker, its module fixtures built once), except that the modules named
-# here share one: they use one session fixture (arm4_generated; the arm3 bindings libraries that
-# codegen_helpers compiles once per process), or one of them checks that a folder the others write to
-# (the simulator's cache) is left unchanged while it runs.
-SHARED_GROUPS = {
+# `make test` runs the suite on pytest-xdist workers with --dist loadscope and the scopes below: every
+# test module is a scope of its own (all its tests on one worker, its module fixtures built once), except
+# that the modules named here share one: they use one session fixture (arm4_generated; the arm3 bindings
+# libraries that codegen_helpers compiles once per process), or one of them checks that a folder the
+# others write to (the simulator's cache) is left unchanged while it runs. (xdist's own --dist loadgroup
+# would take marks instead, but with pytest 9 it groups nothing: it renames items through Node._nodeid,
+# which pytest 9 no longer reads, so every test became a group of its own.)
+SHARED_SCOPES = {
     "test_codegen_arm4": "arm4",
     "test_firmware_other_robot": "arm4",
     "test_sim_manifest": "arm4",
@@ -30,13 +32,23 @@ SHARED_GROUPS = {
 }
 
 
-@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the marks
-def pytest_collection_modifyitems(config, items):
-    if not getattr(config.option, "loadgroup", False):  # set in each worker of a --dist loadgroup run
-        return
-    for item in items:
-        module = item.module.__name__ if getattr(item, "module", None) else item.nodeid.split("::")[0]
-        item.add_marker(pytest.mark.xdist_group(SHARED_GROUPS.get(module, module)))
+def xdist_scope(nodeid: str) -> str:
+    """The xdist scope of a test: its module's name, or the shared scope SHARED_SCOPES gives the module."""
+    module = Path(nodeid.split("::", 1)[0]).stem
+    return SHARED_SCOPES.get(module, module)
+
+
+@pytest.hookimpl(tryfirst=True, optionalhook=True)  # before xdist's own scheduler choice
+def pytest_xdist_make_scheduler(config, log):
+    if config.getvalue("dist") != "loadscope":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class ModuleScopes(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return xdist_scope(nodeid)
+
+    return ModuleScopes(config, log)
 
 
 @pytest.fixture(scope="session", autouse=True)
