@@ -19,8 +19,8 @@ if str(ROOT) not in sys.path:
 # that the modules named here share one: they use one session fixture (arm4_generated; the arm3 bindings
 # libraries that codegen_helpers compiles once per process), or one of them checks that a folder the
 # others write to (the simulator's cache) is left unchanged while it runs. (xdist's own --dist loadgroup
-# would take marks instead, but with pytest 9 it groups nothing: it renames items through Node._nodeid,
-# which pytest 9 no longer reads, so every test became a group of its own.)
+# would take marks instead, but with pytest 9.2 it groups nothing: it renames items through Node._nodeid,
+# which pytest 9.2 no longer reads, so every test became a group of its own; pytest-xdist issue 1386.)
 SHARED_SCOPES = {
     "test_codegen_arm4": "arm4",
     "test_firmware_other_robot": "arm4",
