@@ -39,7 +39,7 @@ venv: $(VENV_STAMP)
 all: deps venv $(ALL_TARGETS)
 
 # The suite runs on TEST_WORKERS pytest-xdist processes (default: the CPUs, at most 4; 0 runs it in this
-# process), each test module on one worker (tests/conftest.py: the groups).
+# process), each test module on one worker (tests/conftest.py: the scopes).
 TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 test: deps venv $(TEST_PREREQS)
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)

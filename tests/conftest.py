@@ -42,6 +42,9 @@ def xdist_scope(nodeid: str) -> str:
 def pytest_xdist_make_scheduler(config, log):
     if config.getvalue("dist") != "loadscope":
         return None
+    renamed = [m for m in SHARED_SCOPES if not (ROOT / "tests" / f"{m}.py").is_file()]
+    if renamed:  # a stale name would silently split its modules over the workers again
+        raise pytest.UsageError(f"tests/conftest.py: SHARED_SCOPES: no test module {', '.join(renamed)}")
     from xdist.scheduler import LoadScopeScheduling
 
     class ModuleScopes(LoadScopeScheduling):
