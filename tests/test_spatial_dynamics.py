@@ -185,8 +185,10 @@ def test_combined_functions_agree_with_the_single_ones(arm, target):
 SC_STATES = 12
 # The two bodies print the same terms under different names (sin_q1 for _tmp3), and a sum's terms are
 # printed in name order: the summation order, so the rounding, can differ. Most functions agree to 1e-15;
-# complete_control near a singularity (m^2 ~ eps: k_s / (m^2 + eps)^2 times a cancelling d(m^2)/dq) to 3e-13.
-SC_TOL = 1e-12
+# complete_control near a singularity (m^2 ~ eps: k_s / (m^2 + eps)^2 times a cancelling d(m^2)/dq) to 1e-13,
+# and mixed4's operational_space_control (a 6-row task on 4 joints: J M^-1 J^T is singular and
+# Lambda ~ 1/lam^2) to 1.03e-12 at its state 1. A sine read for a cosine differs by O(1).
+SC_TOL = 3e-12
 
 
 def _example_input(arg: dict, rng) -> np.ndarray:

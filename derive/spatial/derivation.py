@@ -8,9 +8,11 @@ in body coordinates as the numeric algorithms are:
   (rows v then omega, at the tool point, in the base frame and in the tool frame);
 - the recursive Newton-Euler algorithm (RNEA) over the inertial parameters of each
   body about its own origin (m, first moment h = m c, I_o = I_c - m [c]x^2), which
-  are linear, so the params build stays exact: tau(q, dq, ddq), g(q) = tau(q, 0, 0),
+  are linear, so the params build stays exact, regrouped first (regroup.py: what a
+  joint's motion cannot see of its body moved to the parent, which leaves exact
+  zeros and the same dynamics): tau(q, dq, ddq), g(q) = tau(q, 0, 0),
   C(q, dq) dq = tau(q, dq, 0) without gravity;
-- the composite-rigid-body algorithm (CRBA) for M(q);
+- the composite-rigid-body algorithm (CRBA) for M(q), over the same parameters;
 - the Coriolis matrix of the Christoffel symbols, C = 1/2 (Mdot + A - A^T) with
   A = d(M dq)/dq, from the forward-mode partials dM/dq_j of the CRBA program (so
   Mdot - 2C is skew by construction, never by differentiating an expanded M);
@@ -34,6 +36,7 @@ from .control import derive_control
 from .model import ChainSymbols, SpatialModel
 from .program import Program
 from .quaternion import rotation_to_quaternion
+from .regroup import regroup
 
 ZERO3 = (sp.Integer(0),) * 3
 
@@ -163,19 +166,23 @@ class _Derivation:
     # ------------------------------------------------------------- inertia
 
     def _inertial(self):
-        """m, h = m c and I_o = I_c + m (|c|^2 1 - c c^T) of each body, about its origin."""
+        """m, h = m c and I_o = I_c + m (|c|^2 1 - c c^T) of each body about its origin, regrouped (regroup.py)."""
         pr, p = self.prog, self.p
-        self.h, self.i_o = [], []
+        own = []
         for i in range(self.n):
             m, c = p.mass[i], p.com[i]
-            self.h.append(tuple(pr.vector(m * x for x in c)))
             xx, xy, xz, yy, yz, zz = p.inertia[i]
             ic = (xx, xy, xz, xy, yy, yz, xz, yz, zz)
             cc = c[0] ** 2 + c[1] ** 2 + c[2] ** 2
             io = tuple(
                 sp.expand(ic[3 * r + k] + m * ((cc if r == k else 0) - c[r] * c[k])) for r in range(3) for k in range(3)
             )
-            self.i_o.append(tuple(pr.vector(io)))
+            own.append((m, tuple(m * x for x in c), io))
+        origins = [(_as_printed(j.origin.rotation), _as_printed(j.origin.translation)) for j in self.chain.joints]
+        bodies = regroup(self.chain, origins, own)
+        self.mass = [pr.name(m) for m, _, _ in bodies]
+        self.h = [tuple(pr.vector(h)) for _, h, _ in bodies]
+        self.i_o = [tuple(pr.vector(io)) for _, _, io in bodies]
 
     # ---------------------------------------------------------------- RNEA
 
@@ -202,7 +209,7 @@ class _Derivation:
             w = tuple(pr.vector(sp.expand(x) for x in w_i))
             dw = tuple(pr.vector(sp.expand(x) for x in dw_i))
             dv = tuple(pr.vector(sp.expand(x) for x in dv_i))
-            m, h, io = self.p.mass[i], self.h[i], self.i_o[i]
+            m, h, io = self.mass[i], self.h[i], self.i_o[i]
             wh = tuple(pr.vector(sp.expand(x) for x in _cross(w, h)))
             f = _add(_add(_scale(m, dv), _cross(dw, h)), _cross(w, wh))
             iw = tuple(pr.vector(sp.expand(x) for x in _mat_vec(io, w)))
@@ -232,7 +239,7 @@ class _Derivation:
         hc: list = [None] * n
         ic: list = [None] * n
         for i in reversed(range(n)):
-            m, h, io = self.p.mass[i], self.h[i], self.i_o[i]
+            m, h, io = self.mass[i], self.h[i], self.i_o[i]
             if i + 1 < n:
                 e, p = self.rot[i + 1], self.offset[i + 1]
                 mch, hch, ich = mc[i + 1], hc[i + 1], ic[i + 1]
@@ -291,16 +298,21 @@ class _Derivation:
         return out
 
     def coriolis_matrix(self, dm: list[sp.Matrix]) -> sp.Matrix:
-        """C_kl = sum_j 1/2 (dM_kl/dq_j + dM_kj/dq_l - dM_jl/dq_k) dq_j (Christoffel symbols of M)."""
+        """C_kl = sum_j 1/2 (dM_kl/dq_j + dM_kj/dq_l - dM_jl/dq_k) dq_j (Christoffel symbols of M), as
+        C = 1/2 (Mdot + A - A^T) with Mdot = sum_j dM/dq_j dq_j and A_kl = (dM/dq_l dq)_k, each sum once."""
         pr, n, dq = self.prog, self.n, self.dq
+        zero = sp.Integer(0)
+        mdot = {}
+        for k in range(n):
+            for c in range(k, n):
+                mdot[k, c] = mdot[c, k] = pr.name(sp.expand(sum((dm[j][k, c] * dq[j] for j in range(n)), zero)))
+        a = {
+            (k, c): pr.name(sp.expand(sum((dm[c][k, j] * dq[j] for j in range(n)), zero)))
+            for k in range(n)
+            for c in range(n)
+        }
         half = sp.Rational(1, 2)
-        return sp.Matrix(
-            n,
-            n,
-            lambda k, c: pr.name(
-                sp.expand(half * sum((dm[j][k, c] + dm[c][k, j] - dm[k][j, c]) * dq[j] for j in range(n)))
-            ),
-        )
+        return sp.Matrix(n, n, lambda k, c: pr.name(sp.expand(half * (mdot[k, c] + a[k, c] - a[c, k]))))
 
     def time_derivative(self, m: sp.Matrix) -> sp.Matrix:
         """d/dt along dq, forward mode."""
