@@ -57,6 +57,17 @@ def _scale(k, a):
     return tuple(k * x for x in a)
 
 
+def _spin_matrix(w, dw):
+    """U = [dw]x + [w]x[w]x (row-major 9): U r = dw x r + w x (w x r) for every r, six products of w shared."""
+    wx, wy, wz = w
+    xy, xz, yz, xx, yy, zz = wx * wy, wx * wz, wy * wz, wx * wx, wy * wy, wz * wz
+    return (
+        -(yy + zz), xy - dw[2], xz + dw[1],
+        xy + dw[2], -(xx + zz), yz - dw[0],
+        xz - dw[1], yz + dw[0], -(xx + yy),
+    )  # fmt: skip
+
+
 def _mat_vec(m, v):
     """m (3 x 3, row-major sequence of 9) times v."""
     return tuple(m[3 * r] * v[0] + m[3 * r + 1] * v[1] + m[3 * r + 2] * v[2] for r in range(3))
@@ -191,11 +202,12 @@ class _Derivation:
         pr, n = self.prog, self.n
         zero = sp.Integer(0)
         w, dw, dv = ZERO3, ZERO3, (zero, zero, self.p.gravity if gravity else zero)
+        u = (zero,) * 9
         forces = []
         for i in range(n):
             e, p, a = self.rot[i], self.offset[i], self.axis[i]
             # Velocity and acceleration of the parent's origin moved to joint i's origin, then rotated in.
-            dv_at = _add(dv, _add(_cross(dw, p), _cross(w, _cross(w, p))))
+            dv_at = _add(dv, _mat_vec(u, p))  # u: the parent's [dw]x + [w]x[w]x
             w_in = _mat_t_vec(e, w)
             dw_in = _mat_t_vec(e, dw)
             dv_in = _mat_t_vec(e, dv_at)
@@ -210,8 +222,9 @@ class _Derivation:
             dw = tuple(pr.vector(sp.expand(x) for x in dw_i))
             dv = tuple(pr.vector(sp.expand(x) for x in dv_i))
             m, h, io = self.mass[i], self.h[i], self.i_o[i]
-            wh = tuple(pr.vector(sp.expand(x) for x in _cross(w, h)))
-            f = _add(_add(_scale(m, dv), _cross(dw, h)), _cross(w, wh))
+            # One U per body serves its own force (U h = dw x h + w x (w x h)) and its child's origin (U p).
+            u = tuple(pr.vector(sp.expand(x) for x in _spin_matrix(w, dw)))
+            f = _add(_scale(m, dv), _mat_vec(u, h))
             iw = tuple(pr.vector(sp.expand(x) for x in _mat_vec(io, w)))
             nm = _add(_add(_mat_vec(io, dw), _cross(w, iw)), _cross(h, dv))
             forces.append((tuple(pr.vector(sp.expand(x) for x in f)), tuple(pr.vector(sp.expand(x) for x in nm))))
