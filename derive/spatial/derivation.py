@@ -36,7 +36,7 @@ from .control import derive_control
 from .model import ChainSymbols, SpatialModel
 from .program import Program
 from .quaternion import rotation_to_quaternion
-from .regroup import regroup
+from .regroup import origin_shift, regroup
 
 ZERO3 = (sp.Integer(0),) * 3
 
@@ -265,19 +265,10 @@ class _Derivation:
                     for k in range(r, 3)
                 }
                 eie = tuple(eie_upper[(min(r, k), max(r, k))] for r in range(3) for k in range(3))
-                # I' = E I E^T - [Eh]x[p]x - [p]x[Eh]x - m [p]x^2, [a]x[b]x = b a^T - (a.b) 1.
-                ehp = _dot(eh, p)
-                pp = _dot(p, p)
-                shift = tuple(
-                    -(p[r] * eh[k] - (ehp if r == k else 0))
-                    - (eh[r] * p[k] - (ehp if r == k else 0))
-                    - mch * (p[r] * p[k] - (pp if r == k else 0))
-                    for r in range(3)
-                    for k in range(3)
-                )
+                # I' = E I E^T - [Eh]x[p]x - [p]x[Eh]x - m [p]x^2 (regroup.origin_shift).
                 m = pr.name(m + mch)
                 h = _add(h, _add(eh, _scale(mch, p)))
-                io = _add(io, _add(eie, shift))
+                io = _add(io, _add(eie, origin_shift(p, eh, mch)))
             mc[i] = m
             hc[i] = tuple(pr.vector(sp.expand(x) for x in h))
             ic[i] = tuple(pr.vector(sp.expand(x) for x in io))

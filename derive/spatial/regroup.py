@@ -43,27 +43,28 @@ def _coordinate_axis(a) -> int | None:
     return nonzero[0] if len(nonzero) == 1 else None
 
 
-def _moved_into_parent(r, p, part: Inertial3) -> Inertial3:
-    """(m, h, I_o) given in the joint frame, about its origin, expressed in the parent's frame about its origin.
+def origin_shift(p, rh, m) -> tuple:
+    """-[Rh]x[p]x - [p]x[Rh]x - m [p]x^2 (row-major 9): what moving (m, Rh), given about a point, by p adds
+    to the inertia about the new origin ([a]x[b]x = b a^T - (a.b) 1). The CRBA's composite step uses it too."""
+    rhp = sum((rh[k] * p[k] for k in range(3)), _ZERO)
+    pp = sum((x * x for x in p), _ZERO)
+    return tuple(
+        -(p[k] * rh[c] - (rhp if k == c else 0))
+        - (rh[k] * p[c] - (rhp if k == c else 0))
+        - m * (p[k] * p[c] - (pp if k == c else 0))
+        for k in range(3)
+        for c in range(3)
+    )
 
-    I' = R I R^T - [Rh]x[p]x - [p]x[Rh]x - m [p]x^2, with [a]x[b]x = b a^T - (a.b) 1.
-    """
+
+def _moved_into_parent(r, p, part: Inertial3) -> Inertial3:
+    """(m, h, I_o) given in the joint frame, about its origin, expressed in the parent's frame about its origin:
+    I' = R I R^T + origin_shift(p, R h, m), h' = R h + m p."""
     m, h, i_o = part
     rh = tuple(sum((r[3 * k + j] * h[j] for j in range(3)), _ZERO) for k in range(3))
     ri = [sum((r[3 * k + j] * i_o[3 * j + c] for j in range(3)), _ZERO) for k in range(3) for c in range(3)]
     rir = [sum((ri[3 * k + j] * r[3 * c + j] for j in range(3)), _ZERO) for k in range(3) for c in range(3)]
-    rhp = sum((rh[k] * p[k] for k in range(3)), _ZERO)
-    pp = sum((x * x for x in p), _ZERO)
-    i_out = tuple(
-        sp.expand(
-            rir[3 * k + c]
-            - (p[k] * rh[c] - (rhp if k == c else 0))
-            - (rh[k] * p[c] - (rhp if k == c else 0))
-            - m * (p[k] * p[c] - (pp if k == c else 0))
-        )
-        for k in range(3)
-        for c in range(3)
-    )
+    i_out = tuple(sp.expand(x + y) for x, y in zip(rir, origin_shift(p, rh, m)))
     return m, tuple(sp.expand(rh[k] + m * p[k]) for k in range(3)), i_out
 
 
